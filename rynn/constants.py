@@ -1,0 +1,40 @@
+"""Names shared across rynn: LeRobot batch keys, camera views and token segment ids.
+
+These are the only spellings of these names in the code base; import them, never retype them.
+"""
+
+# LeRobot feature / batch keys.
+OBS_IMAGES = "observation.images"
+OBS_STATE = "observation.state"
+ACTION = "action"
+TASK = "task"
+
+# Camera views of the rynn simulation suite, in canonical order.
+VIEWS = ("agentview", "wrist")
+
+
+def image_key(view: str) -> str:
+    """LeRobot feature key of a camera view, e.g. 'observation.images.agentview'."""
+    return f"{OBS_IMAGES}.{view}"
+
+
+# Dimensions of the suite's proprioceptive state and action.
+STATE_DIM = 8  # eef position (3), eef axis-angle (3), two finger positions (2)
+ACTION_DIM = 7  # delta position (3), delta axis-angle (3), gripper (1)
+
+# Sample kinds (the task marker token of each sample).
+KIND_VLA = 0
+KIND_WM = 1
+
+# Per-token segment ids of a sample (used by the action-attention mask and the heads).
+# SEG_PAD: padding, never attended. SEG_PROMPT: everything a sample conditions on (specials, text, state,
+# input images, a world-model sample's input action). SEG_TARGET: generated tokens that attend causally as
+# usual (world-model target images, the trailing eos). SEG_ACTION + j: the tokens (boa a1..a7 eoa) of step j of
+# a VLA sample's action chunk; step j may not attend to steps < j.
+SEG_PAD = 0
+SEG_PROMPT = 1
+SEG_TARGET = 2
+SEG_ACTION = 3
+
+# Label value ignored by the cross-entropy loss.
+IGNORE_INDEX = -100
