@@ -1,0 +1,54 @@
+"""`rynn-demo RECIPE [vars.key=value ...]`: run a pipeline recipe (recipes/demo.yaml) stage by stage.
+
+Finished stages are skipped on a re-run (their fingerprints match); an interrupted stage resumes.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+from rynn.config import ConfigError
+
+
+def _report(pipeline, args: dict, stages: dict) -> None:
+    from rynn.pipeline.report import write_report
+
+    evals = {k.removeprefix("eval_"): v for k, v in args.items() if k.startswith("eval_")}
+    write_report(args.get("out", pipeline.out), args["train_dir"], evals, args.get("imagine_dir"), stages,
+                 pipeline.title)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the rynn-demo console script."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or argv[0] in ("-h", "--help"):
+        print(__doc__.strip())
+        return 0 if argv else 2
+    from rynn.pipeline.stages import Runner, load_pipeline
+
+    try:
+        pipeline = load_pipeline(argv[0], argv[1:])
+    except (ConfigError, FileNotFoundError) as e:
+        print(f"rynn-demo: error: {e}", file=sys.stderr)
+        return 2
+    t0 = time.perf_counter()
+    try:
+        Runner(pipeline, {"report": _report}).run()
+    except KeyboardInterrupt:
+        print("rynn-demo: interrupted; run the same command again to continue where it stopped", file=sys.stderr)
+        return 130
+    except (RuntimeError, ConfigError) as e:
+        print(f"rynn-demo: error: {e}", file=sys.stderr)
+        return 1
+    print(f"rynn-demo: all stages done in {time.perf_counter() - t0:.0f} s; report: "
+          f"{Path(pipeline.out) / 'report.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,104 @@
+"""The demo report: success tables, loss curves, the imagination strip and its PSNR table, and stage wall times."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from matplotlib.figure import Figure
+
+REPORT_MD = "report.md"
+LOSS_PNG = "loss_curves.png"
+
+
+def read_scalars(run_dir: str | Path) -> dict[str, list[tuple[int, float]]]:
+    """Every scalar series that training logged to TensorBoard under run_dir: {tag: [(step, value), ...]}."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    series: dict[str, dict[int, float]] = {}
+    for events in sorted(Path(run_dir).rglob("events.out.tfevents*")):
+        acc = EventAccumulator(str(events), size_guidance={"scalars": 0})
+        acc.Reload()
+        for tag in acc.Tags()["scalars"]:
+            for e in acc.Scalars(tag):  # a resumed run appends to new files; later values win
+                series.setdefault(tag, {})[e.step] = e.value
+    return {tag: sorted(points.items()) for tag, points in series.items()}
+
+
+def plot_losses(scalars: dict[str, list[tuple[int, float]]], path: Path) -> Path:
+    """Training and held-out loss terms against step, one panel per term."""
+    terms = sorted({t.split("/", 1)[1] for t in scalars if t.startswith("loss/")})
+    if not terms:
+        raise ValueError(f"no loss/* scalars found to plot; tags were {sorted(scalars)}")
+    fig = Figure(figsize=(4 * len(terms), 3.2), dpi=100)
+    for k, term in enumerate(terms):
+        ax = fig.add_subplot(1, len(terms), k + 1)
+        for tag, label in ((f"loss/{term}", "train"), (f"eval/loss/{term}", "held-out")):
+            if tag in scalars:
+                steps, values = zip(*scalars[tag], strict=True)
+                ax.plot(steps, values, marker="." if label == "held-out" else None, label=label)
+        ax.set_title(term)
+        ax.set_xlabel("step")
+        ax.set_yscale("log")
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    return path
+
+
+def _first_last(scalars: dict[str, list[tuple[int, float]]], tag: str) -> str:
+    pts = scalars.get(tag)
+    return "-" if not pts else f"{pts[0][1]:.4f} (step {pts[0][0]}) -> {pts[-1][1]:.4f} (step {pts[-1][0]})"
+
+
+def _eval_section(title: str, folder: Path) -> list[str]:
+    results = folder / "results.json"
+    if not results.is_file():
+        raise FileNotFoundError(f"{title}: expected {results} from the evaluation stage")
+    summary = json.loads(results.read_text())["summary"]
+    table = (folder / "results.md").read_text()
+    return [f"### {title}: {100 * summary['success_rate']:.1f}% mean success", "", table, ""]
+
+
+def _imagine_section(folder: Path, out: Path) -> list[str]:
+    metrics = json.loads((folder / "metrics.json").read_text())
+    strip = folder / "strip.png"
+    lines = ["## World-model imagination", "", f"![imagination strip]({_rel(strip, out)})", ""]
+    lines += ["| horizon | imagined PSNR | imagined SSIM | copy-last PSNR | copy-last SSIM | VQ ceiling PSNR |",
+              "| ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for row in metrics["per_horizon"]:
+        lines.append(f"| {row['horizon']} | {row['imagined']['psnr']:.2f} | {row['imagined']['ssim']:.3f} | "
+                     f"{row['copy_last']['psnr']:.2f} | {row['copy_last']['ssim']:.3f} | {row['vq_ceiling']['psnr']:.2f} |")
+    return lines + [""]
+
+
+def _rel(path: Path, out: Path) -> str:
+    try:
+        return str(path.resolve().relative_to(out.resolve()))
+    except ValueError:
+        return str(path.resolve())
+
+
+def write_report(out: str | Path, train_dir: str | Path, evals: dict[str, str | Path],
+                 imagine_dir: str | Path | None, stages: dict[str, Any], title: str) -> Path:
+    """Write out/report.md (and out/loss_curves.png) from the artefacts of the earlier stages."""
+    out = Path(out)
+    scalars = read_scalars(train_dir)
+    plot_losses(scalars, out / LOSS_PNG)
+    lines = [f"# {title}", "", "## Policy success in the suite", ""]
+    for name, folder in evals.items():
+        lines += _eval_section(name, Path(folder))
+    lines += ["## Training", "", f"![loss curves]({LOSS_PNG})", "",
+              "| loss term | train (first -> last) | held-out (first -> last) |", "| --- | --- | --- |"]
+    for term in sorted({t.split("/", 1)[1] for t in scalars if t.startswith("loss/")}):
+        lines.append(f"| {term} | {_first_last(scalars, f'loss/{term}')} | {_first_last(scalars, f'eval/loss/{term}')} |")
+    lines.append("")
+    if imagine_dir:
+        lines += _imagine_section(Path(imagine_dir), out)
+    lines += ["## Stage wall times", "", "| stage | seconds |", "| --- | ---: |"]
+    lines += [f"| {name} | {m.get('seconds', 0.0):.0f} |" for name, m in stages.items()]
+    lines.append(f"| **total** | **{sum(m.get('seconds', 0.0) for m in stages.values()):.0f}** |")
+    path = out / REPORT_MD
+    path.write_text("\n".join(lines) + "\n")
+    return path

@@ -1,0 +1,79 @@
+"""The pipeline runner: stages run in order, finished ones are skipped, changed ones re-run, broken ones stop."""
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from rynn.config import ConfigError
+from rynn.pipeline.stages import Runner, load_pipeline
+
+
+def _recipe(tmp_path: Path, text: str = "hello", fail: bool = False) -> Path:
+    write = (f"import pathlib,sys; p=pathlib.Path(sys.argv[1]); p.parent.mkdir(parents=True, exist_ok=True); "
+             f"n=pathlib.Path(sys.argv[2]); n.write_text(n.read_text()+'x' if n.exists() else 'x'); "
+             f"sys.exit(3) if {fail} else p.write_text(sys.argv[3])")
+    data = {
+        "out": str(tmp_path / "out"),
+        "vars": {"text": text},
+        "stages": [
+            {"name": "make", "run": [sys.executable, "-c", write, "{out}/a.txt", "{out}/count_a", "{text}"],
+             "outputs": ["{out}/a.txt"], "clean_on_change": False},
+            {"name": "copy", "run": [sys.executable, "-c", write, "{out}/b.txt", "{out}/count_b", "{text}!"],
+             "resume": ["--resume"], "outputs": ["{out}/b.txt"], "clean_on_change": False},
+            {"name": "report", "builtin": "report", "args": {"dst": "{out}/report.md"}, "outputs": ["{out}/report.md"]},
+        ],
+    }
+    path = tmp_path / "pipe.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _report(pipeline, args, stages):
+    Path(args["dst"]).write_text(json.dumps(sorted(stages)))
+
+
+def _run(path: Path, *overrides: str) -> dict:
+    return Runner(load_pipeline(path, list(overrides)), {"report": _report}, log=lambda m: None).run()
+
+
+def test_runs_in_order_then_skips_finished_stages(tmp_path):
+    path = _recipe(tmp_path)
+    _run(path)
+    out = tmp_path / "out"
+    assert (out / "b.txt").read_text() == "hello!"
+    assert json.loads((out / "report.md").read_text()) == ["copy", "make"]
+    _run(path)  # nothing changed: nothing runs again
+    assert (out / "count_a").read_text() == "x" and (out / "count_b").read_text() == "x"
+
+
+def test_changed_variable_reruns_that_stage_and_everything_after(tmp_path):
+    path = _recipe(tmp_path)
+    _run(path)
+    _run(path, "vars.text=bye")
+    out = tmp_path / "out"
+    assert (out / "b.txt").read_text() == "bye!"
+    assert (out / "count_a").read_text() == "xx" and (out / "count_b").read_text() == "xx"
+
+
+def test_failed_stage_stops_and_is_not_marked_done(tmp_path):
+    path = _recipe(tmp_path, fail=True)
+    with pytest.raises(RuntimeError, match="stage 'make' failed with exit code 3"):
+        _run(path)
+    marker = json.loads((tmp_path / "out" / ".stages" / "make.json").read_text())
+    assert marker["status"] == "started"
+
+
+def test_unknown_placeholder_and_bad_stage_are_clear_errors(tmp_path):
+    path = _recipe(tmp_path)
+    data = yaml.safe_load(path.read_text())
+    data["stages"][0]["run"].append("{nope}")
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match="unknown placeholder 'nope'"):
+        _run(path)
+    data["stages"][0]["builtin"] = "report"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match="exactly one of"):
+        _run(path)
