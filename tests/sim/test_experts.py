@@ -1,0 +1,52 @@
+"""The scripted expert solves init state 0 of every task (fast, no rendering); a few more states when slow."""
+
+import numpy as np
+import pytest
+
+import rynn.sim as rs
+from rynn.sim.experts import make_expert
+from rynn.sim.experts.rollout import run_expert
+
+ALL_TASKS = [(s, t) for s in rs.list_suites() for t in range(10)]
+
+
+@pytest.mark.parametrize("suite, task", ALL_TASKS)
+def test_expert_solves_init_state_zero(suite, task):
+    env = rs.make_env(suite, task, render=False)
+    episode = run_expert(env, 0)
+    assert episode.success, f"{suite}/{task} failed after {episode.steps} steps"
+    assert episode.steps < 0.6 * env.unwrapped.max_steps  # efficient demonstrations
+    env.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("suite", rs.list_suites())
+def test_expert_solves_more_init_states(suite):
+    for task in range(10):
+        env = rs.make_env(suite, task, render=False)
+        wins = [run_expert(env, i).success for i in (11, 29, 47)]
+        assert all(wins), f"{suite}/{task}: {wins}"
+        env.close()
+
+
+def test_expert_is_deterministic_and_moves_every_step():
+    """Same init state, same actions; and no pure-wait step (the eef moves even while the fingers close)."""
+    env = rs.make_env("goal", 3, render=False)
+
+    def rollout():
+        obs, _ = env.reset(seed=0, options={"init_state": 2})
+        expert, actions, states = make_expert(env), [], [obs["state"]]
+        for _ in range(env.unwrapped.max_steps):
+            actions.append(expert.select_action(obs))
+            obs, _, terminated, _, _ = env.step(actions[-1])
+            states.append(obs["state"])
+            if terminated:
+                break
+        return np.array(actions), np.array(states)
+
+    (a, s), (b, _) = rollout(), rollout()
+    np.testing.assert_array_equal(a, b)
+    assert a.dtype == np.float32 and a.shape[1] == 7 and np.all(np.abs(a) <= 1.0)
+    assert np.abs(a[:, :6]).max(axis=1).min() > 0.02  # every action moves the eef
+    assert np.abs(np.diff(s[:, :6], axis=0)).max(axis=1).min() > 5e-4  # and the eef really moved
+    env.close()
