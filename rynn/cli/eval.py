@@ -1,0 +1,89 @@
+"""`rynn-eval`: roll a policy (expert, random, noop or a checkpoint folder) out on the suite and report success."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import signal
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+import yaml
+
+
+def parse_tasks(text: str) -> tuple[int, ...]:
+    """'0,3' -> (0, 3); argparse-friendly error otherwise."""
+    try:
+        return tuple(int(t) for t in text.split(",") if t.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated task ids like 0,3, got {text!r}") from None
+
+
+def sigterm_to_interrupt(signum: int, frame: object) -> None:
+    """Signal handler: treat SIGTERM like Ctrl-C, so that workers are stopped and partial work is handled."""
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def parse_option(text: str) -> tuple[str, Any]:
+    """'n_action_steps=5' -> ('n_action_steps', 5): the value is parsed as YAML (numbers, booleans, strings)."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    return key.strip(), yaml.safe_load(value)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line interface of rynn-eval."""
+    p = argparse.ArgumentParser(prog="rynn-eval", description=__doc__)
+    p.add_argument("--policy", required=True, help="expert | random | noop | a checkpoint folder")
+    p.add_argument("--suite", default="spatial", help="spatial | object | goal | long | all")
+    p.add_argument("--tasks", type=parse_tasks, default=None, help="comma-separated task ids (default: all)")
+    p.add_argument("--episodes", type=int, default=50, help="episodes per task; episode i uses init state i")
+    p.add_argument("--seed", type=int, default=7)
+    p.add_argument("--workers", type=int, default=1, help="spawned worker processes")
+    p.add_argument("--video", type=int, default=0, help="film the first N episodes of every task (mp4)")
+    p.add_argument("--image-size", type=int, default=128)
+    p.add_argument("--render", action=argparse.BooleanOptionalAction, default=None,
+                   help="render the cameras (default: only for videos and checkpoint policies)")
+    p.add_argument("--mode", default=None, help="passed to the checkpoint loader (e.g. continuous | discrete)")
+    p.add_argument("--device", default=None, help="passed to the checkpoint loader (e.g. cpu | cuda)")
+    p.add_argument("--policy-option", type=parse_option, action="append", default=[], metavar="KEY=VALUE",
+                   help="more loader options, repeatable (e.g. n_action_steps=5); values are parsed as YAML")
+    p.add_argument("--out", required=True, help="output folder for results.json, results.md, success.png, videos/")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the rynn-eval console script."""
+    os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    logging.getLogger("rynn").setLevel(logging.INFO)  # ours at INFO, third parties' (OpenGL, datasets) quieter
+    from rynn.eval.evaluate import EvalConfig, evaluate
+
+    signal.signal(signal.SIGTERM, sigterm_to_interrupt)  # stop the workers cleanly, as on Ctrl-C
+
+    options = {k: v for k, v in (("mode", args.mode), ("device", args.device)) if v is not None}
+    options.update(dict(args.policy_option))
+    try:
+        config = EvalConfig(
+            policy=args.policy, out=args.out, suite=args.suite, tasks=args.tasks, episodes=args.episodes,
+            seed=args.seed, workers=args.workers, video=args.video, image_size=args.image_size,
+            policy_options=options, render=args.render,
+        )
+        evaluate(config, progress=not args.quiet)
+    except ValueError as exc:
+        print(f"rynn-eval: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("rynn-eval: interrupted; no reports written", file=sys.stderr)
+        return 130
+    print(f"reports written to {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

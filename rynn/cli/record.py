@@ -1,0 +1,67 @@
+"""`rynn-record`: record scripted-expert demonstrations of a suite as a LeRobotDataset v3."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import signal
+import sys
+from collections.abc import Sequence
+
+from rynn.cli.eval import parse_tasks, sigterm_to_interrupt
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line interface of rynn-record."""
+    p = argparse.ArgumentParser(prog="rynn-record", description=__doc__)
+    p.add_argument("--suite", required=True, help="spatial | object | goal | long | all")
+    p.add_argument("--tasks", type=parse_tasks, default=None, help="comma-separated task ids (default: all)")
+    p.add_argument("--episodes-per-task", type=int, default=50, help="init states 0..N-1 of every task")
+    p.add_argument("--image-size", type=int, default=128)
+    p.add_argument("--out", required=True, help="dataset root (must not exist unless --resume)")
+    p.add_argument("--videos", action="store_true", help="store cameras as mp4 video instead of images")
+    p.add_argument("--workers", type=int, default=1, help="spawned rollout processes (the parent writes)")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted recording in --out")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--commit-every", type=int, default=10,
+                   help="finalize every N saved episodes: a hard crash loses at most N episodes")
+    p.add_argument("--repo-id", default="", help="dataset repo id (default rynn/<suite>)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the rynn-record console script."""
+    os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    logging.getLogger("rynn").setLevel(logging.INFO)  # ours at INFO, third parties' (OpenGL, datasets) quieter
+    # One `datasets` bar per episode write would drown ours; lerobot re-enables them unless this is set at import.
+    os.environ.setdefault("HF_DATASETS_DISABLE_PROGRESS_BARS", "1")
+    from rynn.data.record import RecordConfig, record
+
+    signal.signal(signal.SIGTERM, sigterm_to_interrupt)  # finalize what was saved, as on Ctrl-C
+    try:
+        config = RecordConfig(
+            suite=args.suite, out=args.out, tasks=args.tasks, episodes_per_task=args.episodes_per_task,
+            image_size=args.image_size, videos=args.videos, workers=args.workers, resume=args.resume,
+            seed=args.seed, commit_every=args.commit_every, repo_id=args.repo_id,
+        )
+        summary = record(config, progress_bar=not args.quiet)
+    except (ValueError, FileExistsError) as exc:
+        print(f"rynn-record: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"rynn-record: interrupted; rerun with --resume to continue in {args.out}", file=sys.stderr)
+        return 130
+    print(json.dumps({k: v for k, v in summary.items() if k != "tasks"}))
+    for task, counts in summary["tasks"].items():
+        print(f"{task}: saved {counts['saved']}/{counts['attempted']} demos, {counts['frames']} frames, "
+              f"{counts['noops_dropped']} no-op steps dropped")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,318 @@
+"""Record scripted-expert demonstrations of the suite as a LeRobotDataset v3 (`rynn-record`).
+
+Episode i of a task starts from the task's init state i. Only successful demonstrations are kept, and no-op steps
+(no motion and the gripper command unchanged) are dropped, as in LIBERO's regenerated datasets. Rollouts run in
+spawned worker processes (a process forked after its parent rendered with EGL hangs); the parent alone writes, in
+a fixed order, so the dataset does not depend on the number of workers. Crash safety: see `record_progress`.
+"""
+
+from __future__ import annotations
+
+import logging
+import shutil
+from collections import deque
+from collections.abc import Iterator, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from rynn.constants import ACTION, ACTION_DIM, OBS_STATE, STATE_DIM, TASK, VIEWS, image_key
+from rynn.data.record_progress import (
+    STATE_COMPLETE,
+    STATE_INTERRUPTED,
+    STATE_RECORDING,
+    Progress,
+    commit,
+    rollback,
+)
+from rynn.eval.episode import FAIL_UNSTABLE, episode_seed, exception_reason, physics_warnings
+from rynn.eval.harness import EnvFactory, SimEnvFactory, exit_with_parent
+from rynn.eval.policies import BuiltinPolicyFactory, PolicyFactory
+
+log = logging.getLogger(__name__)
+
+FPS = 20
+ROBOT_TYPE = "rynn_gripper"
+NOOP_EPS = 1e-4  # an action whose motion part has a smaller norm moves nothing
+# Settings that must match between a recording and its --resume.
+RESUME_KEYS = ("suite", "image_size", "videos", "seed", "repo_id")
+
+
+@dataclass
+class RecordConfig:
+    """Settings of one `rynn-record` run; `tasks=None` records every task of the suite."""
+
+    suite: str
+    out: Path
+    tasks: tuple[int, ...] | None = None
+    episodes_per_task: int = 50
+    image_size: int = 128
+    videos: bool = False
+    workers: int = 1
+    resume: bool = False
+    seed: int = 0
+    commit_every: int = 10
+    repo_id: str = ""
+
+    def __post_init__(self) -> None:
+        self.out = Path(self.out)
+        self.repo_id = self.repo_id or f"rynn/{self.suite}"
+        for name in ("episodes_per_task", "image_size", "workers", "commit_every"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"expected {name} >= 1, got {getattr(self, name)}")
+        if self.tasks is not None:
+            self.tasks = tuple(int(t) for t in self.tasks)
+
+    def identity(self) -> dict[str, Any]:
+        """The settings a resumed recording must share with the original one."""
+        return {k: getattr(self, k) for k in RESUME_KEYS}
+
+
+def dataset_features(image_size: int, videos: bool) -> dict[str, dict[str, Any]]:
+    """LeRobot feature spec: both camera views, the 8-d state and the 7-d action."""
+    camera = {"dtype": "video" if videos else "image", "shape": (image_size, image_size, 3),
+              "names": ["height", "width", "channels"]}
+    features = {image_key(view): dict(camera) for view in VIEWS}
+    features[OBS_STATE] = {"dtype": "float32", "shape": (STATE_DIM,), "names": None}
+    features[ACTION] = {"dtype": "float32", "shape": (ACTION_DIM,), "names": None}
+    return features
+
+
+def is_noop(action: np.ndarray, previous: np.ndarray | None) -> bool:
+    """True when `action` neither moves the gripper nor changes its command (the first action never is)."""
+    if previous is None:
+        return False
+    return bool(np.linalg.norm(action[:-1]) < NOOP_EPS and action[-1] == previous[-1])
+
+
+@dataclass
+class Demo:
+    """One expert rollout: the kept (observation, action) frames and how it ended."""
+
+    suite: str
+    task: int
+    init_state: int
+    instruction: str
+    success: bool
+    steps: int
+    noops: int = 0
+    failure: str | None = None
+    frames: dict[str, np.ndarray] = field(default_factory=dict, repr=False)  # feature key -> (T, ...)
+
+    def summary(self) -> dict[str, Any]:
+        """The progress-file record of this demo."""
+        return {"saved": self.success, "frames": self.length, "steps": self.steps, "noops": self.noops,
+                "failure": self.failure}
+
+    @property
+    def length(self) -> int:
+        """Number of kept frames."""
+        return len(self.frames.get(ACTION, ()))
+
+
+def _stack(columns: dict[str, list[np.ndarray]]) -> dict[str, np.ndarray]:
+    return {key: np.stack(values) for key, values in columns.items() if values}
+
+
+def rollout_demo(env: Any, expert: Any, suite: str, task: int, init_state: int, seed: int) -> Demo:
+    """Run the expert from `init_state`; keep the non-no-op frames of a successful episode."""
+    instruction = str(getattr(env.unwrapped, "instruction", ""))
+    demo = Demo(suite, task, init_state, instruction, success=False, steps=0)
+    columns: dict[str, list[np.ndarray]] = {k: [] for k in (*map(image_key, VIEWS), OBS_STATE, ACTION)}
+    try:
+        obs, _ = env.reset(seed=episode_seed(seed, suite, task, init_state), options={"init_state": init_state})
+        expert.reset()
+        baseline, previous = physics_warnings(env), None
+        while True:
+            action = np.asarray(expert.select_action({**obs, TASK: instruction}), dtype=np.float32)
+            if is_noop(action, previous):
+                demo.noops += 1
+            else:
+                for view in VIEWS:
+                    columns[image_key(view)].append(obs[view])
+                columns[OBS_STATE].append(np.asarray(obs["state"], dtype=np.float32))
+                columns[ACTION].append(action)
+            previous = action
+            obs, _reward, terminated, truncated, info = env.step(action)
+            demo.steps += 1
+            if baseline is not None and np.any(physics_warnings(env) > baseline):
+                demo.failure = FAIL_UNSTABLE  # MuJoCo reset a blown-up simulation: not a demonstration to keep
+                break
+            if terminated or truncated or info.get("is_success", False):
+                demo.success = bool(info.get("is_success", False))
+                demo.failure = None if demo.success else ("timeout" if truncated else "terminated without success")
+                break
+    except Exception as exc:  # noqa: BLE001 - a failed demo is reported and not saved
+        demo.success, demo.failure = False, exception_reason(exc)
+    if demo.success:
+        demo.frames = _stack(columns)
+    return demo
+
+
+class DemoRunner:
+    """Rolls demos out one after another, keeping the env and expert while the (suite, task) stays the same."""
+
+    def __init__(self, env_factory: EnvFactory, expert_factory: PolicyFactory, seed: int) -> None:
+        self.env_factory, self.expert_factory, self.seed = env_factory, expert_factory, seed
+        self._key: tuple[str, int] | None = None
+        self._env: Any = None
+        self._expert: Any = None
+
+    def __call__(self, item: tuple[str, int, int]) -> Demo:
+        suite, task, init_state = item
+        if self._key != (suite, task):
+            if self._env is not None:
+                self._env.close()
+            self._env = self.env_factory(suite, task)
+            self._expert = self.expert_factory(self._env)
+            self._key = (suite, task)
+        return rollout_demo(self._env, self._expert, suite, task, init_state, self.seed)
+
+
+_RUNNER: DemoRunner | None = None
+
+
+def _init_worker(env_factory: EnvFactory, expert_factory: PolicyFactory, seed: int) -> None:
+    global _RUNNER
+    _RUNNER = DemoRunner(env_factory, expert_factory, seed)
+    exit_with_parent()
+
+
+def _worker_rollout(item: tuple[str, int, int]) -> Demo:
+    assert _RUNNER is not None, "worker used before _init_worker"
+    return _RUNNER(item)
+
+
+def iter_demos(items: Sequence[tuple[str, int, int]], runner: DemoRunner, workers: int) -> Iterator[Demo]:
+    """Demos in the order of `items`; with workers > 1 at most 2 per worker are in flight (bounded memory)."""
+    if workers == 1:
+        yield from map(runner, items)
+        return
+    context = get_context("spawn")
+    initargs = (runner.env_factory, runner.expert_factory, runner.seed)
+    pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker, initargs=initargs)
+    pending: deque[Future] = deque()
+    try:
+        for item in items:
+            pending.append(pool.submit(_worker_rollout, item))
+            if len(pending) >= 2 * workers:
+                yield pending.popleft().result()
+        while pending:
+            yield pending.popleft().result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)  # one call: see rynn.eval.harness._run_pool
+
+
+def _open_dataset(config: RecordConfig) -> tuple[Any, Progress]:
+    """Create the dataset, or reopen it for --resume (rolling back a crashed recording to its last commit)."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    progress = Progress.load(config.out) if config.out.exists() else None
+    if config.out.exists() and not config.resume:
+        raise FileExistsError(f"output folder {str(config.out)!r} exists; pass --resume to continue the recording "
+                              "there or choose a new --out")
+    if config.out.exists() and progress is None:
+        raise FileExistsError(f"{str(config.out)!r} exists but holds no rynn-record progress file; cannot resume it")
+    if progress is not None:
+        mismatch = {k: (progress.config.get(k), v) for k, v in config.identity().items() if progress.config.get(k) != v}
+        if mismatch:
+            raise ValueError(f"--resume with settings that differ from the recording (recorded, given): {mismatch}")
+        if progress.state == STATE_RECORDING:
+            log.warning("%s: the last recording did not finish; rolled back %d uncommitted files",
+                        config.out, rollback(progress))
+        if progress.saved_episodes > 0:
+            progress.state = STATE_RECORDING
+            progress.save()
+            return LeRobotDataset.resume(config.repo_id, root=config.out), progress
+        shutil.rmtree(config.out)  # nothing committed: start afresh, but keep the record of failed demos
+    features = dataset_features(config.image_size, config.videos)
+    dataset = LeRobotDataset.create(config.repo_id, fps=FPS, features=features, root=config.out,
+                                    robot_type=ROBOT_TYPE, use_videos=config.videos)
+    fresh = Progress(config.out, config.identity(), done=progress.done if progress else {})
+    fresh.save()
+    return dataset, fresh
+
+
+def _write_demo(dataset: Any, demo: Demo) -> None:
+    """Append one demo to the dataset as one episode."""
+    for t in range(demo.length):
+        dataset.add_frame({**{key: values[t] for key, values in demo.frames.items()}, TASK: demo.instruction})
+    # parallel_encoding forks encoder processes; with workers=1 this process has an EGL context, so stay serial
+    dataset.save_episode(parallel_encoding=False)
+
+
+def resolve_plan(config: RecordConfig) -> dict[str, list[int]]:
+    """{suite: task ids} of the recording, validated against the suite ('all' records every suite)."""
+    from rynn.eval.evaluate import check_episodes, resolve_suites
+
+    check_episodes(config.episodes_per_task)
+    return resolve_suites(config.suite, config.tasks)
+
+
+def record(
+    config: RecordConfig,
+    env_factory: EnvFactory | None = None,
+    expert_factory: PolicyFactory | None = None,
+    plan: dict[str, list[int]] | None = None,
+    progress_bar: bool = True,
+) -> dict[str, Any]:
+    """Record the expert's successful demos into `config.out`; returns counts per task and in total."""
+    plan = plan if plan is not None else resolve_plan(config)
+    runner = DemoRunner(env_factory or SimEnvFactory(config.image_size),
+                        expert_factory or BuiltinPolicyFactory("expert"), config.seed)
+    dataset, progress = _open_dataset(config)
+    items = [(s, t, i) for s, tasks in plan.items() for t in tasks for i in range(config.episodes_per_task)
+             if Progress.key(s, t, i) not in progress.done]
+    since_commit = 0
+    try:
+        with tqdm(items, desc=f"record {config.suite}", unit="ep", disable=not progress_bar) as bar:
+            for demo in iter_demos(items, runner, config.workers):
+                if demo.success:
+                    _write_demo(dataset, demo)
+                    since_commit += 1
+                else:
+                    log.warning("%s task %d init %d: expert failed (%s), not saved", demo.suite, demo.task,
+                                demo.init_state, demo.failure)
+                progress.done[Progress.key(demo.suite, demo.task, demo.init_state)] = demo.summary()
+                bar.update(1)
+                bar.set_postfix(saved=progress.saved_episodes)
+                if since_commit >= config.commit_every:
+                    dataset = _commit_and_reopen(dataset, progress, config)
+                    since_commit = 0
+    except BaseException:
+        dataset.finalize()
+        commit(progress, STATE_INTERRUPTED)
+        log.error("recording interrupted: %d demos finalized in %s; rerun with --resume to continue",
+                  progress.saved_episodes, config.out)
+        raise
+    dataset.finalize()
+    commit(progress, STATE_COMPLETE)
+    return summarize_progress(progress, plan, config.episodes_per_task)
+
+
+def _commit_and_reopen(dataset: Any, progress: Progress, config: RecordConfig) -> Any:
+    """Finalize (a valid dataset on disk), record the commit point, and reopen for appending."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    dataset.finalize()
+    commit(progress, STATE_RECORDING)
+    return LeRobotDataset.resume(config.repo_id, root=config.out)
+
+
+def summarize_progress(progress: Progress, plan: dict[str, list[int]], episodes: int) -> dict[str, Any]:
+    """Saved demos, expert success and kept frames per task, plus totals."""
+    tasks = {}
+    for suite, ids in plan.items():
+        for task in ids:
+            done = [progress.done[Progress.key(suite, task, i)] for i in range(episodes)
+                    if Progress.key(suite, task, i) in progress.done]
+            tasks[f"{suite}/{task}"] = {"attempted": len(done), "saved": sum(d["saved"] for d in done),
+                                        "frames": sum(d["frames"] for d in done),
+                                        "noops_dropped": sum(d["noops"] for d in done)}
+    return {"root": str(progress.root), "state": progress.state, "episodes": progress.saved_episodes,
+            "frames": sum(t["frames"] for t in tasks.values()), "tasks": tasks}

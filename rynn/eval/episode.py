@@ -1,0 +1,208 @@
+"""One evaluation episode: seed, reset, roll the policy out, time it, and record how it ended.
+
+A crash inside the episode (an exception from the policy or the simulator, a non-finite state) ends that episode
+as a failure whose reason names what went wrong; it never propagates to the run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import random
+import sys
+import time
+import traceback
+import zlib
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from rynn.constants import ACTION_DIM, TASK, VIEWS
+from rynn.eval.policies import CHUNK_COUNTER_ATTR, SEED_METHOD, Policy
+from rynn.eval.video import write_video
+
+# Failure reasons other than exceptions.
+FAIL_TIMEOUT = "timeout: max_steps reached without success"
+FAIL_NONFINITE = "physics: non-finite state"
+FAIL_TERMINATED = "terminated without success"
+FAIL_UNSTABLE = "physics: MuJoCo reported an unstable simulation (bad qpos/qvel/qacc) and reset it"
+SEED_MASK = 2**31 - 1
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """Which episode to run: episode i of a task starts from init state i."""
+
+    suite: str
+    task: int
+    init_state: int
+    video_path: str | None = None
+
+
+@dataclass
+class EpisodeResult:
+    """How one episode ended, plus the policy's call timings (kept out of the per-episode JSON)."""
+
+    suite: str
+    task: int
+    init_state: int
+    seed: int
+    success: bool
+    steps: int
+    failure: str | None
+    digest: str  # sha256 prefix of every action taken and the final state: equal digests = identical rollouts
+    wall_time_s: float
+    action_latencies_s: list[float] = field(default_factory=list, repr=False)
+    chunk_latencies_s: list[float] = field(default_factory=list, repr=False)
+
+    def record(self) -> dict[str, Any]:
+        """The JSON record of this episode (timings summarised, not listed)."""
+        return {
+            "suite": self.suite,
+            "task": self.task,
+            "init_state": self.init_state,
+            "seed": self.seed,
+            "success": self.success,
+            "steps": self.steps,
+            "failure": self.failure,
+            "digest": self.digest,
+            "policy_time_s": float(sum(self.action_latencies_s)),
+            "wall_time_s": self.wall_time_s,
+        }
+
+
+def episode_seed(seed: int, suite: str, task: int, init_state: int) -> int:
+    """A 31-bit seed that depends only on (run seed, suite, task, init state), never on the worker."""
+    sequence = np.random.SeedSequence([seed, zlib.crc32(suite.encode()), task, init_state])
+    return int(sequence.generate_state(1)[0]) & SEED_MASK
+
+
+def seed_everything(seed: int, policy: Policy) -> None:
+    """Seed the global RNGs a policy might draw from (random, numpy, torch if loaded) and the policy's own."""
+    random.seed(seed)
+    np.random.seed(seed)
+    if "torch" in sys.modules:
+        sys.modules["torch"].manual_seed(seed)
+    seeder = getattr(policy, SEED_METHOD, None)
+    if callable(seeder):
+        seeder(seed)
+
+
+def check_action(action: Any) -> np.ndarray:
+    """The policy's action as float32 (7,), or a ValueError naming what it got instead.
+
+    The suite's env checks actions too; checking here blames the policy, not the simulator, in the failure reason,
+    and holds for any env the harness is given.
+    """
+    array = np.asarray(action, dtype=np.float32)
+    if array.shape != (ACTION_DIM,):
+        raise ValueError(f"policy returned an action of shape {array.shape}, expected ({ACTION_DIM},)")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"policy returned a non-finite action {array.tolist()}")
+    return array
+
+
+def video_frame(obs: dict[str, Any]) -> np.ndarray:
+    """The camera views of an observation side by side, (H, V*W, 3) uint8."""
+    return np.concatenate([obs[view] for view in VIEWS if view in obs], axis=1)
+
+
+def physics_warnings(env: gym.Env) -> np.ndarray | None:
+    """Counts of MuJoCo's instability warnings (bad qpos / qvel / qacc) of a MuJoCo env; None for other envs.
+
+    MuJoCo resets the simulation when it blows up, so the state stays finite: these counters are the only trace.
+    """
+    warnings = getattr(getattr(env.unwrapped, "data", None), "warning", None)
+    if warnings is None:
+        return None
+    import mujoco  # only for envs that carry MuJoCo data
+
+    kinds = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
+    return np.array([warnings[int(kind)].number for kind in kinds])
+
+
+def exception_reason(exc: BaseException) -> str:
+    """'exception: Type: message (at file:line in function)' from the innermost frame of the traceback."""
+    frames = traceback.extract_tb(exc.__traceback__)
+    where = f" (at {frames[-1].filename}:{frames[-1].lineno} in {frames[-1].name})" if frames else ""
+    return f"exception: {type(exc).__name__}: {exc}{where}"
+
+
+class _Rollout:
+    """Mutable state of one running episode."""
+
+    def __init__(self, record_video: bool) -> None:
+        self.steps = 0
+        self.success = False
+        self.failure: str | None = None
+        self.hasher = hashlib.sha256()
+        self.frames: list[np.ndarray] | None = [] if record_video else None
+        self.action_latencies: list[float] = []
+        self.chunk_latencies: list[float] = []
+
+    def timed_action(self, policy: Policy, observation: dict[str, Any]) -> np.ndarray:
+        """Call the policy, timing the call (as a chunk call too when the chunk counter moved)."""
+        before = getattr(policy, CHUNK_COUNTER_ATTR, None)
+        start = time.perf_counter()
+        action = policy.select_action(observation)
+        elapsed = time.perf_counter() - start
+        self.action_latencies.append(elapsed)
+        if before is not None and getattr(policy, CHUNK_COUNTER_ATTR) != before:
+            self.chunk_latencies.append(elapsed)
+        return check_action(action)
+
+    def loop(self, env: gym.Env, policy: Policy, obs: dict[str, Any], instruction: str) -> None:
+        """Step until success, termination, truncation, a non-finite state or an unstable simulation."""
+        baseline = physics_warnings(env)
+        while True:
+            if self.frames is not None:
+                self.frames.append(video_frame(obs))
+            action = self.timed_action(policy, {**obs, TASK: instruction})
+            self.hasher.update(action.tobytes())
+            obs, _reward, terminated, truncated, info = env.step(action)
+            self.steps += 1
+            state = np.asarray(obs["state"])
+            if not np.all(np.isfinite(state)):
+                self.failure = FAIL_NONFINITE
+                return
+            if baseline is not None and np.any(physics_warnings(env) > baseline):
+                self.failure = FAIL_UNSTABLE
+                return
+            if terminated or truncated or info.get("is_success", False):
+                if self.frames is not None:
+                    self.frames.append(video_frame(obs))  # the final frame shows how it ended
+                self.hasher.update(state.tobytes())
+                self.success = bool(info.get("is_success", False))
+                if not self.success:
+                    self.failure = FAIL_TIMEOUT if truncated else FAIL_TERMINATED
+                return
+
+
+def run_episode(env: gym.Env, policy: Policy, spec: EpisodeSpec, seed: int) -> EpisodeResult:
+    """Roll `policy` out in `env` from `spec.init_state`; exceptions become the episode's failure reason."""
+    start = time.perf_counter()
+    ep_seed = episode_seed(seed, spec.suite, spec.task, spec.init_state)
+    rollout = _Rollout(record_video=spec.video_path is not None)
+    try:
+        seed_everything(ep_seed, policy)
+        obs, _info = env.reset(seed=ep_seed, options={"init_state": spec.init_state})
+        policy.reset()
+        rollout.loop(env, policy, obs, str(env.unwrapped.instruction))
+    except Exception as exc:  # noqa: BLE001 - recorded as this episode's failure, with its reason
+        rollout.success, rollout.failure = False, exception_reason(exc)
+    if rollout.frames:
+        write_video(spec.video_path, rollout.frames, fps=int(env.metadata.get("render_fps", 20)))
+    return EpisodeResult(
+        suite=spec.suite,
+        task=spec.task,
+        init_state=spec.init_state,
+        seed=ep_seed,
+        success=rollout.success,
+        steps=rollout.steps,
+        failure=rollout.failure,
+        digest=rollout.hasher.hexdigest()[:16],
+        wall_time_s=time.perf_counter() - start,
+        action_latencies_s=rollout.action_latencies,
+        chunk_latencies_s=rollout.chunk_latencies,
+    )

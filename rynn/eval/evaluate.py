@@ -1,0 +1,127 @@
+"""An evaluation run end to end: validate the config, plan the episodes, run them, print and write the reports."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from rynn.eval.episode import EpisodeSpec
+from rynn.eval.harness import EnvFactory, SimEnvFactory, run_episodes
+from rynn.eval.policies import BUILTIN_POLICIES, PolicyFactory, resolve_policy
+from rynn.eval.report import VIDEOS_DIR, markdown_table, summarize, write_reports
+
+ALL_SUITES = "all"
+
+
+@dataclass
+class EvalConfig:
+    """Settings of one `rynn-eval` run; `tasks=None` means every task of each suite."""
+
+    policy: str
+    out: Path
+    suite: str = "spatial"
+    tasks: tuple[int, ...] | None = None
+    episodes: int = 50
+    seed: int = 7
+    workers: int = 1
+    video: int = 0
+    image_size: int = 128
+    policy_options: dict[str, Any] = field(default_factory=dict)
+    render: bool | None = None  # None: render only when needed (videos, or a policy that is not a built-in)
+
+    def __post_init__(self) -> None:
+        self.out = Path(self.out)
+        for name in ("episodes", "workers", "image_size"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"expected {name} >= 1, got {getattr(self, name)}")
+        if self.render is False and self.video > 0:
+            raise ValueError(f"videos need rendering: got render=False with video={self.video}")
+        if self.video < 0:
+            raise ValueError(f"expected video >= 0 (episodes filmed per task), got {self.video}")
+        if self.tasks is not None:
+            self.tasks = tuple(int(t) for t in self.tasks)
+
+    @property
+    def needs_images(self) -> bool:
+        """Whether the cameras must be rendered: for videos, for learned policies, or when asked to."""
+        if self.render is not None:
+            return self.render
+        return self.video > 0 or self.policy not in BUILTIN_POLICIES
+
+    def to_json(self) -> dict[str, Any]:
+        """The config as JSON-ready values (stored in results.json)."""
+        data = dataclasses.asdict(self)
+        data["out"] = str(self.out)
+        return data
+
+
+def resolve_suites(suite: str, tasks: Sequence[int] | None) -> dict[str, list[int]]:
+    """{suite: task ids} for `--suite` (a name or 'all') and `--tasks`; errors list the valid names and ids."""
+    from rynn.sim import list_suites, load_suite
+
+    valid = list(list_suites())
+    if suite != ALL_SUITES and suite not in valid:
+        raise ValueError(f"unknown suite {suite!r}; expected one of {valid + [ALL_SUITES]}")
+    names = valid if suite == ALL_SUITES else [suite]
+    plan: dict[str, list[int]] = {}
+    for name in names:
+        n_tasks = len(load_suite(name).tasks)
+        chosen = list(range(n_tasks)) if tasks is None else list(tasks)
+        bad = [t for t in chosen if not 0 <= t < n_tasks]
+        if bad:
+            raise ValueError(f"unknown task id(s) {bad} for suite {name!r}; valid ids are 0..{n_tasks - 1}")
+        plan[name] = chosen
+    return plan
+
+
+def task_names(plan: dict[str, list[int]]) -> dict[tuple[str, int], str]:
+    """The name of every planned task, for the report."""
+    from rynn.sim import load_suite
+
+    return {(s, t): load_suite(s).tasks[t].name for s, tasks in plan.items() for t in tasks}
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text)
+
+
+def plan_episodes(plan: dict[str, list[int]], episodes: int, video: int, out: Path) -> list[EpisodeSpec]:
+    """Episode i of every task starts from init state i; the first `video` episodes per task are filmed."""
+    specs = []
+    for suite, tasks in plan.items():
+        for task in tasks:
+            for i in range(episodes):
+                path = out / VIDEOS_DIR / f"{_slug(suite)}_task{task:02d}_init{i:02d}.mp4" if i < video else None
+                specs.append(EpisodeSpec(suite, task, i, None if path is None else str(path)))
+    return specs
+
+
+def check_episodes(episodes: int) -> None:
+    """Every episode needs its own fixed init state."""
+    from rynn.sim import NUM_INIT_STATES
+
+    if episodes > NUM_INIT_STATES:
+        raise ValueError(f"expected --episodes <= {NUM_INIT_STATES} (one per fixed init state), got {episodes}")
+
+
+def evaluate(
+    config: EvalConfig,
+    policy_factory: PolicyFactory | None = None,
+    env_factory: EnvFactory | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run the evaluation described by `config`, write its reports, print the table; return the summary."""
+    check_episodes(config.episodes)
+    plan = resolve_suites(config.suite, config.tasks)
+    policy_factory = policy_factory or resolve_policy(config.policy, config.policy_options)
+    env_factory = env_factory or SimEnvFactory(config.image_size, render=config.needs_images)
+    specs = plan_episodes(plan, config.episodes, config.video, config.out)
+    results = run_episodes(specs, policy_factory, env_factory, config.seed, config.workers, progress)
+    summary = summarize(results, task_names(plan))
+    write_reports(config.out, results, summary, config.to_json())
+    print(markdown_table(summary), end="")
+    return summary

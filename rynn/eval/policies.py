@@ -1,0 +1,163 @@
+"""Policies the evaluation harness can run: the contract, the built-ins, and the checkpoint-loader registry.
+
+A policy is any object with `reset()` and `select_action(observation) -> np.ndarray (7,)`; the observation is the
+env's obs dict plus `"task"` (the instruction). Two optional hooks refine what the harness measures:
+
+- `seed(seed: int)`: called at the start of every episode with a seed derived from (run seed, suite, task,
+  init state), so stochastic policies replay bit for bit whatever worker runs the episode;
+- `num_chunks_predicted: int` (`CHUNK_COUNTER_ATTR`): a counter the policy increments each time it computes a new
+  action chunk. The harness reads it around every `select_action` call; calls that moved it are timed as
+  "per chunk" latency, all calls as "per action" latency.
+
+Worker processes are spawned, so the harness takes a picklable *policy factory* `factory(env) -> policy` rather
+than a policy. Checkpoint folders are turned into factories by loaders registered with `register_policy_loader`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
+
+import gymnasium as gym
+import numpy as np
+
+from rynn.constants import ACTION_DIM
+
+CHUNK_COUNTER_ATTR = "num_chunks_predicted"
+SEED_METHOD = "seed"
+BUILTIN_POLICIES = ("expert", "random", "noop")
+# Modules imported lazily when `--policy` names a folder and no loader is registered yet; importing one is expected
+# to call `register_policy_loader`.
+CHECKPOINT_LOADER_MODULES = ("rynn.policy",)
+
+GRIPPER_OPEN = -1.0
+
+
+@runtime_checkable
+class Policy(Protocol):
+    """What the harness needs from a policy."""
+
+    def reset(self) -> None: ...
+
+    def select_action(self, observation: Mapping[str, Any]) -> np.ndarray: ...
+
+
+PolicyFactory = Callable[[gym.Env], Policy]
+PolicyLoader = Callable[[Path, Mapping[str, Any]], "PolicyFactory | None"]
+
+_LOADERS: list[PolicyLoader] = []
+
+
+class RandomPolicy:
+    """Uniform actions in [-1, 1]^7 from a generator re-seeded by the harness every episode."""
+
+    def __init__(self, seed: int = 0) -> None:
+        self.seed(seed)
+
+    def seed(self, seed: int) -> None:
+        """Restart the action stream from `seed`."""
+        self._rng = np.random.default_rng(seed)
+
+    def reset(self) -> None:
+        """Nothing to forget between episodes (the harness re-seeds)."""
+
+    def select_action(self, observation: Mapping[str, Any]) -> np.ndarray:
+        """A uniform random action; the observation is ignored."""
+        return self._rng.uniform(-1.0, 1.0, size=ACTION_DIM).astype(np.float32)
+
+
+class NoopPolicy:
+    """Holds still with the gripper open: the floor any learned policy must beat."""
+
+    def reset(self) -> None:
+        """Stateless."""
+
+    def select_action(self, observation: Mapping[str, Any]) -> np.ndarray:
+        """Zero motion, gripper open."""
+        action = np.zeros(ACTION_DIM, dtype=np.float32)
+        action[-1] = GRIPPER_OPEN
+        return action
+
+
+class BuiltinPolicyFactory:
+    """Picklable factory of the built-in policies `expert`, `random` and `noop`."""
+
+    def __init__(self, name: str) -> None:
+        if name not in BUILTIN_POLICIES:
+            raise ValueError(f"unknown built-in policy {name!r}; expected one of {list(BUILTIN_POLICIES)}")
+        self.name = name
+
+    def __call__(self, env: gym.Env) -> Policy:
+        if self.name == "expert":
+            from rynn.sim.experts import make_expert  # the simulator is only needed for the expert
+
+            return make_expert(env)
+        if self.name == "random":
+            return RandomPolicy()
+        return NoopPolicy()
+
+    def __repr__(self) -> str:
+        return f"BuiltinPolicyFactory({self.name!r})"
+
+
+def register_policy_loader(loader: PolicyLoader) -> PolicyLoader:
+    """Register `loader(path, options) -> factory | None` for checkpoint folders; usable as a decorator.
+
+    A loader returns None when the folder is not one it understands, so several can coexist; the first that
+    returns a factory wins. `options` carries CLI settings such as {"mode": "continuous", "device": "cpu"}.
+    The returned factory must be picklable (it is sent to spawned worker processes).
+    """
+    if not callable(loader):
+        raise TypeError(f"expected a callable loader(path, options), got {type(loader).__name__}")
+    if loader not in _LOADERS:
+        _LOADERS.append(loader)
+    return loader
+
+
+def registered_policy_loaders() -> list[PolicyLoader]:
+    """The registered checkpoint loaders, in the order they are tried."""
+    return list(_LOADERS)
+
+
+def _import_loader_modules() -> list[str]:
+    """Import the modules that register checkpoint loaders; return a note for each one that does not exist."""
+    missing = []
+    for name in CHECKPOINT_LOADER_MODULES:
+        try:
+            importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name != name:  # the module exists but one of its own imports is broken: say so loudly
+                raise
+            missing.append(f"{name} is not available")
+    return missing
+
+
+def load_checkpoint_factory(path: Path, options: Mapping[str, Any] | None = None) -> PolicyFactory:
+    """A policy factory for checkpoint folder `path` from the first registered loader that accepts it."""
+    options = dict(options or {})
+    notes = _import_loader_modules() if not _LOADERS else []
+    for loader in _LOADERS:
+        factory = loader(path, options)
+        if factory is not None:
+            return factory
+    tried = [getattr(fn, "__qualname__", repr(fn)) for fn in _LOADERS]
+    why = "; ".join(notes) if notes else f"no registered loader accepted it (tried {tried})"
+    raise ValueError(
+        f"cannot load a policy from checkpoint folder {str(path)!r}: {why}. Expected one of "
+        f"{list(BUILTIN_POLICIES)} or a checkpoint folder understood by a loader registered with "
+        "rynn.eval.policies.register_policy_loader"
+    )
+
+
+def resolve_policy(spec: str, options: Mapping[str, Any] | None = None) -> PolicyFactory:
+    """Turn `--policy` (a built-in name or a checkpoint folder) into a picklable policy factory."""
+    if spec in BUILTIN_POLICIES:
+        return BuiltinPolicyFactory(spec)
+    path = Path(spec)
+    if path.is_dir():
+        return load_checkpoint_factory(path, options)
+    raise ValueError(
+        f"unknown policy {spec!r}: expected one of {list(BUILTIN_POLICIES)} or an existing checkpoint folder"
+    )

@@ -1,0 +1,173 @@
+"""rynn-record: no-op filtering, LeRobotDataset round trip with delta_timestamps, interruption and --resume."""
+
+import multiprocessing
+
+import numpy as np
+import pytest
+from record_fakes import IMAGE, CrashingExpertFactory, make_env, make_expert, record_then_crash
+
+from rynn.constants import ACTION, OBS_STATE, TASK, image_key
+from rynn.data.record import RecordConfig, is_noop, record
+from rynn.data.record_progress import IncompleteRecordingError, Progress, check_recording
+
+AGENT = image_key("agentview")
+DELTAS = {ACTION: [0.0, 0.05, 0.1], AGENT: [-0.05, 0.0]}
+
+
+def load(root, **kwargs):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    return LeRobotDataset("rynn/fake", root=root, **kwargs)
+
+
+def fake_config(out, **kwargs):
+    return RecordConfig(suite="fake", out=out, image_size=IMAGE, **kwargs)
+
+
+def episode_inits(ds):
+    """The init state of every episode, read back from the state column (fake state[1] = init state)."""
+    states = np.stack([ds[i][OBS_STATE].numpy() for i in range(len(ds))])
+    episodes = np.array([int(ds[i]["episode_index"]) for i in range(len(ds))])
+    return [int(states[episodes == e][0, 1]) for e in np.unique(episodes)]
+
+
+def test_is_noop():
+    move = np.array([0.1, 0, 0, 0, 0, 0, -1.0])
+    still = np.array([0, 0, 0, 0, 0, 0, -1.0])
+    assert not is_noop(still, None)
+    assert is_noop(still, move)
+    assert not is_noop(still * [1, 1, 1, 1, 1, 1, -1], move)  # gripper command changes
+    assert not is_noop(move, still)
+
+
+def test_record_keeps_successes_drops_noops_and_round_trips(tmp_path):
+    out = tmp_path / "ds"
+    summary = record(fake_config(out, episodes_per_task=2), make_env, make_expert, plan={"fake": [0, 1]},
+                     progress_bar=False)
+    assert summary["episodes"] == 2 and summary["state"] == "complete"
+    assert summary["tasks"]["fake/1"]["attempted"] == 2 and summary["tasks"]["fake/1"]["saved"] == 0
+    assert summary["tasks"]["fake/0"]["frames"] == 6 and summary["tasks"]["fake/0"]["noops_dropped"] == 6
+    check_recording(out)
+    ds = load(out, delta_timestamps=DELTAS)
+    assert ds.num_episodes == 2 and len(ds) == 6 and ds.fps == 20
+    item = ds[0]
+    assert item[ACTION].shape == (3, 7) and item[AGENT].shape == (2, 3, IMAGE, IMAGE)
+    assert item[f"{AGENT}_is_pad"].tolist() == [True, False]
+    assert item[TASK] == "fake instruction 0"
+    # kept frames are steps 0, 2, 4 of the rollout (odd steps were no-ops)
+    assert [float(ds[i][OBS_STATE][0]) for i in range(3)] == [0.0, 2.0, 4.0]
+    assert episode_inits(ds) == [0, 1]
+
+
+def test_existing_output_needs_resume_and_same_settings(tmp_path):
+    out = tmp_path / "ds"
+    record(fake_config(out, episodes_per_task=1), make_env, make_expert, plan={"fake": [0]}, progress_bar=False)
+    with pytest.raises(FileExistsError, match="pass --resume"):
+        record(fake_config(out, episodes_per_task=1), make_env, make_expert, plan={"fake": [0]})
+    with pytest.raises(ValueError, match=r"'seed': \(0, 1\)"):
+        record(fake_config(out, resume=True, seed=1), make_env, make_expert, plan={"fake": [0]})
+
+
+def test_interrupt_finalizes_and_resume_continues(tmp_path):
+    out = tmp_path / "ds"
+    with pytest.raises(KeyboardInterrupt):
+        record(fake_config(out, episodes_per_task=4), make_env, CrashingExpertFactory(3, hard=False),
+               plan={"fake": [0]}, progress_bar=False)
+    assert load(out).num_episodes == 2  # what was saved was finalized
+    with pytest.raises(IncompleteRecordingError, match="was interrupted.*2 demonstrations.*--resume"):
+        check_recording(out)
+    check_recording(out, allow_interrupted=True)
+    record(fake_config(out, episodes_per_task=4, resume=True), make_env, make_expert, plan={"fake": [0]},
+           progress_bar=False)
+    check_recording(out)
+    assert episode_inits(load(out)) == [0, 1, 2, 3]
+
+
+@pytest.mark.slow
+def test_hard_crash_rolls_back_to_last_commit(tmp_path):
+    out = tmp_path / "ds"
+    child = multiprocessing.get_context("spawn").Process(target=record_then_crash, args=(str(out), 4, 2))
+    child.start()
+    child.join(120)
+    assert child.exitcode == 3
+    progress = Progress.load(out)
+    assert progress.state == "recording" and progress.saved_episodes == 2  # episode 3 was written, not committed
+    with pytest.raises(IncompleteRecordingError, match="crashed or is still being written"):
+        check_recording(out)
+    record(fake_config(out, episodes_per_task=4, resume=True), make_env, make_expert, plan={"fake": [0]},
+           progress_bar=False)
+    ds = load(out, delta_timestamps=DELTAS)
+    assert episode_inits(ds) == [0, 1, 2, 3] and len(ds) == 12
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("videos", [False, True])
+def test_rynn_record_on_the_suite_round_trips(tmp_path, videos):
+    from rynn.cli.record import main
+
+    out = tmp_path / "spatial"
+    args = ["--suite", "spatial", "--tasks", "0", "--episodes-per-task", "2", "--image-size", "32", "--out", str(out),
+            "--quiet"] + (["--videos"] if videos else [])
+    assert main(args) == 0
+    check_recording(out)
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    ds = LeRobotDataset("rynn/spatial", root=out, delta_timestamps=DELTAS)
+    assert ds.num_episodes == 2 and ds.features[AGENT]["dtype"] == ("video" if videos else "image")
+    item = ds[len(ds) // 2]
+    assert item[ACTION].shape == (3, 7) and item[AGENT].shape == (2, 3, 32, 32)
+    assert item[OBS_STATE].shape == (8,) and item[TASK].startswith("pick up the red block")
+    assert float(item[AGENT].max()) <= 1.0 and float(item[AGENT].std()) > 0.01  # a real, normalised image
+    assert not out.joinpath("images").exists()  # staging folders cleaned up
+
+
+def test_two_workers_write_the_same_dataset(tmp_path):
+    frames = []
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}"
+        record(fake_config(out, episodes_per_task=3, workers=workers), make_env, make_expert, plan={"fake": [0, 1]},
+               progress_bar=False)
+        ds = load(out)
+        frames.append([(ds[i][OBS_STATE].tolist(), ds[i][ACTION].tolist()) for i in range(len(ds))])
+    assert frames[0] == frames[1] and len(frames[0]) == 9
+
+
+def test_cli_refuses_to_overwrite(tmp_path, capsys):
+    from rynn.cli.record import main
+
+    out = tmp_path / "exists"
+    out.mkdir()
+    assert main(["--suite", "spatial", "--out", str(out), "--quiet"]) == 2
+    assert "exists; pass --resume" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_sigterm_finalizes_and_resume_finishes(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "spatial"
+    args = [sys.executable, "-m", "rynn.cli.record", "--suite", "spatial", "--tasks", "0", "--image-size", "32",
+            "--out", str(out), "--commit-every", "2", "--quiet"]
+    child = subprocess.Popen(args + ["--episodes-per-task", "50"], env=os.environ.copy(), stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and child.poll() is None:
+        progress = Progress.load(out) if out.exists() else None
+        if progress is not None and progress.saved_episodes >= 2:
+            break
+        time.sleep(0.2)
+    child.send_signal(signal.SIGTERM)
+    _, err = child.communicate(timeout=120)
+    assert child.returncode == 130, err.decode()[-2000:]
+    progress = Progress.load(out)
+    assert progress.state == "interrupted" and 2 <= progress.saved_episodes < 50
+    assert load(out).num_episodes == progress.saved_episodes
+    done = len(progress.done)
+    resumed = subprocess.run(args + ["--episodes-per-task", str(done + 1), "--resume"], env=os.environ.copy())
+    assert resumed.returncode == 0
+    check_recording(out)
+    final = Progress.load(out)
+    assert len(final.done) == done + 1 and load(out).num_episodes == final.saved_episodes > progress.saved_episodes
