@@ -1,0 +1,46 @@
+"""rynn-tokenize --dataset DIR --tokenizers DIR --out DIR: encode every frame of every view once (uint16 cache)."""
+
+from __future__ import annotations
+
+import argparse
+
+from rynn.data.cache import build_cache
+from rynn.data.lerobot_io import LeRobotSource
+from rynn.tokenizers.build import BUILD_CONFIG_FILE
+from rynn.tokenizers.tokenizer_set import TokenizerSet
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="rynn-tokenize", description="Pretokenize a dataset's frames.")
+    parser.add_argument("--dataset", required=True, help="LeRobotDataset root folder")
+    parser.add_argument("--tokenizers", required=True, help="tokenizer folder from rynn-tokenizer build")
+    parser.add_argument("--out", required=True, help="cache folder")
+    parser.add_argument("--views", nargs="+", default=None, help="views to cache (default: the tokenizers' views)")
+    parser.add_argument("--batch-size", type=int, default=64)
+    parser.add_argument("--device", default="cpu", help="device of the VQ encoder, e.g. cpu or cuda")
+    parser.add_argument("--overwrite", action="store_true", help="replace a cache built with other tokenizers")
+    parser.add_argument("--no-progress", action="store_true")
+    return parser.parse_args(argv)
+
+
+def _default_views(tokenizer_dir: str) -> tuple[str, ...] | None:
+    import json
+    from pathlib import Path
+
+    path = Path(tokenizer_dir) / BUILD_CONFIG_FILE
+    return tuple(json.loads(path.read_text())["views"]) if path.is_file() else None
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    tokenizers = TokenizerSet.load(args.tokenizers, device=args.device)
+    views = tuple(args.views) if args.views else _default_views(args.tokenizers)
+    source = LeRobotSource(args.dataset, **({"views": views} if views else {}))
+    cache = build_cache(source, tokenizers, args.out, batch_size=args.batch_size, overwrite=args.overwrite,
+                        progress=not args.no_progress)
+    print(f"cache {cache.dir}: {cache.num_frames} frames x {len(cache.views)} views, {cache.grid}x{cache.grid} codes, "
+          f"tokenizers {cache.fingerprint}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,32 @@
+"""rynn-tokenizer build --config tokenizers/<name>.yaml --dataset DIR --out DIR [key.path=value ...]"""
+
+from __future__ import annotations
+
+import argparse
+
+from rynn.config import load_config
+from rynn.tokenizers.build import TokenizerBuildConfig, build_tokenizers, summarize
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="rynn-tokenizer", description="Build rynn's tokenizers from a dataset.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    build = sub.add_parser("build", help="train the VQ and text tokenizers, fit state/action stats, save the set")
+    build.add_argument("--config", required=True, help="tokenizer config YAML (tokenizers/<name>.yaml)")
+    build.add_argument("--dataset", required=True, help="LeRobotDataset root folder")
+    build.add_argument("--out", required=True, help="output folder (vq/, text/, state_action/, vocab.json)")
+    build.add_argument("--no-progress", action="store_true", help="hide progress bars")
+    build.add_argument("overrides", nargs="*", help="config overrides, e.g. vq_train.steps=200")
+    return parser.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    cfg = load_config(TokenizerBuildConfig, args.config, args.overrides)
+    tokenizers, metrics = build_tokenizers(cfg, args.dataset, args.out, progress=not args.no_progress)
+    print(f"wrote {args.out} (vocab {len(tokenizers.vocab)} tokens, fingerprint {tokenizers.fingerprint()}): "
+          f"{summarize(metrics)}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,118 @@
+"""Mixed VLA / world-model dataset over a pretokenized cache, the batch collator, and a seeded episode split."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from rynn.constants import IGNORE_INDEX, KIND_VLA, KIND_WM, SEG_PAD
+from rynn.data.cache import TokenCache
+from rynn.data.lerobot_io import LeRobotSource
+from rynn.data.samples import Sample, SampleBuilder, chunk_indices, history_indices
+
+# Keys of a collated batch (docs/CONTRACTS.md).
+INPUT_IDS, LABELS, SEGMENT_IDS, KIND, ACTIONS, ACTION_MASK = (
+    "input_ids", "labels", "segment_ids", "kind", "actions", "action_mask",
+)
+
+
+def split_episodes(num_episodes: int, val_fraction: float, seed: int) -> tuple[list[int], list[int]]:
+    """Seeded train/val split of episode positions 0..num_episodes-1 (disjoint, sorted, val non-empty if asked)."""
+    if not 0.0 <= val_fraction < 1.0:
+        raise ValueError(f"val_fraction must be in [0, 1), got {val_fraction}")
+    if num_episodes < 1:
+        raise ValueError(f"need at least one episode, got {num_episodes}")
+    perm = np.random.default_rng(seed).permutation(num_episodes)
+    n_val = int(round(num_episodes * val_fraction))
+    if val_fraction > 0 and num_episodes > 1:
+        n_val = min(max(n_val, 1), num_episodes - 1)
+    return sorted(perm[n_val:].tolist()), sorted(perm[:n_val].tolist())
+
+
+@dataclass
+class Collator:
+    """Pads samples to the longest (right padding) and stacks them into the batch dict of CONTRACTS.md."""
+
+    pad_id: int
+    pad_to_multiple_of: int = 1
+
+    def __call__(self, samples: Sequence[Sample]) -> dict[str, torch.Tensor]:
+        if not samples:
+            raise ValueError("cannot collate an empty list of samples")
+        longest = max(len(s.input_ids) for s in samples)
+        t = -(-longest // self.pad_to_multiple_of) * self.pad_to_multiple_of
+        b = len(samples)
+        ids = torch.full((b, t), self.pad_id, dtype=torch.long)
+        labels = torch.full((b, t), IGNORE_INDEX, dtype=torch.long)
+        segs = torch.full((b, t), SEG_PAD, dtype=torch.long)
+        for i, s in enumerate(samples):
+            n = len(s.input_ids)
+            ids[i, :n] = torch.from_numpy(s.input_ids)
+            labels[i, :n] = torch.from_numpy(s.labels)
+            segs[i, :n] = torch.from_numpy(s.segment_ids)
+        return {
+            INPUT_IDS: ids,
+            LABELS: labels,
+            SEGMENT_IDS: segs,
+            KIND: torch.tensor([s.kind for s in samples], dtype=torch.long),
+            ACTIONS: torch.from_numpy(np.stack([s.actions for s in samples])).float(),  # (B, K, A)
+            ACTION_MASK: torch.from_numpy(np.stack([s.action_mask for s in samples])),  # (B, K)
+        }
+
+
+class MixedDataset(torch.utils.data.Dataset):
+    """VLA and world-model samples of the given episodes, mixed at `wm_ratio`; item i is fixed by the seed.
+
+    One item per frame of the selected episodes. The kind of item i is drawn once from `seed`; a world-model
+    item anchored at an episode's last frame uses the frame before it (t+1 must exist).
+    """
+
+    def __init__(self, source: LeRobotSource, cache: TokenCache, builder: SampleBuilder,
+                 episodes: Sequence[int] | None = None, wm_ratio: float = 0.5, seed: int = 0):
+        if not 0.0 <= wm_ratio <= 1.0:
+            raise ValueError(f"wm_ratio must be in [0, 1], got {wm_ratio}")
+        cache.check_tokenizers(builder.tokenizer_fingerprint)
+        cache.check_dataset(source)
+        missing = [v for v in builder.config.views if v not in cache.views]
+        if missing:
+            raise KeyError(f"views {missing} are not in the token cache {cache.dir} (has {cache.views})")
+        # Keep plain arrays, not the LeRobotDataset, so that the dataset pickles cheaply into DataLoader workers.
+        self.cache, self.builder = cache, builder
+        self.states, self.actions = source.states, source.actions  # (N, S), (N, A)
+        self.task_strings, self.task_index = source.task_strings, source.task_index
+        episodes = list(range(source.num_episodes)) if episodes is None else list(episodes)
+        self.episodes = episodes
+        self.rows = source.rows_of_episodes(episodes)  # (N,) anchor frames
+        ep_of_row = np.searchsorted(source.episode_bounds[:, 1], self.rows, side="right")  # episode position
+        self.ep_start = source.episode_bounds[ep_of_row, 0]
+        self.ep_stop = source.episode_bounds[ep_of_row, 1]
+        self.is_wm = np.random.default_rng(seed).random(len(self.rows)) < wm_ratio
+        self.is_wm &= (self.ep_stop - self.ep_start) > 1  # one-frame episodes have no next frame
+
+    def __len__(self) -> int:
+        return int(len(self.rows))
+
+    def __getitem__(self, i: int) -> Sample:
+        t, start, stop = int(self.rows[i]), int(self.ep_start[i]), int(self.ep_stop[i])
+        text = self.task_strings[int(self.task_index[t])]
+        if self.is_wm[i]:
+            t = min(t, stop - 2)
+            return self.builder.world_model(
+                text, self._frame(t), self.actions[t], self._frame(t + 1)
+            )
+        cfg = self.builder.config
+        hist = history_indices(t, start, cfg.history)
+        images = {v: self.cache.codes(v, hist) for v in cfg.views}  # {view: (M, h, w)}
+        idx, valid = chunk_indices(t, stop, cfg.chunk)
+        state = self.states[t] if cfg.use_state else None
+        return self.builder.vla(text, state, images, self.actions[idx], valid)
+
+    def kinds(self) -> np.ndarray:
+        """Kind (KIND_VLA / KIND_WM) of every item."""
+        return np.where(self.is_wm, KIND_WM, KIND_VLA)
+
+    def _frame(self, row: int) -> dict[str, np.ndarray]:
+        return {v: self.cache.codes(v, row) for v in self.builder.config.views}

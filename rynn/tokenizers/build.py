@@ -1,0 +1,81 @@
+"""Build a full TokenizerSet from a LeRobotDataset: train the VQ, train the text BPE, fit state/action stats.
+
+The VQ trains on a seeded split of the episodes and reports PSNR / codebook usage on the held-out ones
+(`metrics.json` beside the tokenizers). Text and statistics use every episode of the dataset.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from rynn.config import save_json
+from rynn.constants import VIEWS
+from rynn.data.dataset import split_episodes
+from rynn.data.lerobot_io import LeRobotSource
+from rynn.tokenizers.state_action import StateActionConfig, StateActionTokenizer
+from rynn.tokenizers.text import TextConfig, TextTokenizer
+from rynn.tokenizers.tokenizer_set import TokenizerSet
+from rynn.tokenizers.vq import VQConfig
+from rynn.tokenizers.vq_train import VQTrainConfig, evaluate_vq, load_frames, train_vq
+
+BUILD_CONFIG_FILE = "build_config.json"
+METRICS_FILE = "metrics.json"
+
+
+@dataclass
+class TokenizerBuildConfig:
+    """Everything `rynn-tokenizer build` needs (one YAML file in tokenizers/)."""
+
+    name: str = "tiny"
+    views: tuple[str, ...] = VIEWS
+    vq: VQConfig = field(default_factory=VQConfig)
+    vq_train: VQTrainConfig = field(default_factory=VQTrainConfig)
+    text: TextConfig = field(default_factory=TextConfig)
+    state_action: StateActionConfig = field(default_factory=StateActionConfig)
+
+    def __post_init__(self) -> None:
+        self.views = tuple(self.views)
+
+
+def build_tokenizers(cfg: TokenizerBuildConfig, dataset: str | Path, out: str | Path,
+                     progress: bool = True) -> tuple[TokenizerSet, dict]:
+    """Train and save a TokenizerSet to `out`; returns it with the held-out VQ metrics."""
+    source = LeRobotSource(dataset, views=cfg.views)
+    stages = tqdm(total=4, desc="building tokenizers", unit="stage", disable=not progress)
+    train_eps, val_eps = split_episodes(source.num_episodes, cfg.vq_train.val_fraction, cfg.vq_train.seed)
+    size, tc = cfg.vq.image_size, cfg.vq_train
+    frames = load_frames(source, source.rows_of_episodes(train_eps), size, tc.max_frames, tc.seed)
+    stages.set_postfix_str(f"VQ on {len(frames)} frames of {len(train_eps)} episodes")
+    vq = train_vq(cfg.vq, tc, frames, progress=progress)
+    stages.update()
+    text = TextTokenizer.train(source.task_strings, cfg.text)
+    stages.update()
+    sa = StateActionTokenizer.fit(source.states, source.actions, cfg.state_action)
+    stages.update()
+    tokenizers = TokenizerSet.build(vq, text, sa)
+    metrics = {"train_episodes": len(train_eps), "val_episodes": len(val_eps), "vq_training_frames": int(len(frames))}
+    if val_eps:
+        val = load_frames(source, source.rows_of_episodes(val_eps), size, tc.max_frames, tc.seed)
+        metrics.update({f"val_{k}": v for k, v in evaluate_vq(vq, val).items()})
+    pick = np.random.default_rng(tc.seed).choice(len(frames), min(len(frames), 2048), replace=False)
+    metrics.update({f"train_{k}": v for k, v in evaluate_vq(vq, frames[np.sort(pick)]).items()})
+    metrics["fingerprint"] = tokenizers.fingerprint()
+    out = tokenizers.save(out)
+    save_json(cfg, out / BUILD_CONFIG_FILE)
+    (out / METRICS_FILE).write_text(json.dumps(metrics, indent=2) + "\n")
+    stages.update()
+    stages.close()
+    return tokenizers, metrics
+
+
+def summarize(metrics: dict) -> str:
+    """One line of the headline numbers."""
+    keys = [k for k in ("val_psnr", "val_codebook_usage", "val_perplexity", "train_psnr") if k in metrics]
+    return ", ".join(f"{k}={metrics[k]:.3f}" if isinstance(metrics[k], float) else f"{k}={metrics[k]}"
+                     for k in keys) or json.dumps(metrics)
+

@@ -1,0 +1,73 @@
+"""Pretokenized cache: codes equal the VQ encoder's, index back to episodes, refusal of other tokenizers."""
+
+import numpy as np
+import pytest
+import torch
+
+from fixtures.rynn_data import fit_tokenizers, synthetic_dataset, synthetic_source, tiny_tokenizers, token_cache  # noqa: F401
+from rynn.constants import VIEWS
+from rynn.data.cache import CacheMismatchError, TokenCache, build_cache
+from rynn.data.lerobot_io import DatasetFeatureError, LeRobotSource
+from rynn.data.synthetic import make_synthetic_dataset
+
+
+def test_codes_equal_the_encoder_on_every_view(token_cache, synthetic_source, tiny_tokenizers):
+    vq = tiny_tokenizers.vq
+    rows = np.array([0, 5, synthetic_source.num_frames - 1])
+    for view in VIEWS:
+        expected = vq.encode(vq.resize(synthetic_source.frames(view, rows)))
+        assert torch.equal(torch.from_numpy(token_cache.codes(view, rows)), expected)
+    assert token_cache.codes("wrist", 3).shape == (4, 4)
+    assert token_cache._codes["agentview"].dtype == np.uint16
+
+
+def test_index_maps_rows_back_to_episode_and_frame(token_cache, synthetic_source):
+    assert token_cache.num_frames == synthetic_source.num_frames
+    assert np.array_equal(token_cache.episode_index, synthetic_source.episode_index)
+    assert np.array_equal(token_cache.frame_index, synthetic_source.frame_index)
+    assert np.array_equal(token_cache.episode_bounds, synthetic_source.episode_bounds)
+
+
+def test_reopening_checks_the_tokenizers(token_cache, synthetic_source, tiny_tokenizers):
+    again = TokenCache.open(token_cache.dir, tiny_tokenizers, synthetic_source)
+    assert again.fingerprint == tiny_tokenizers.fingerprint()
+    other = fit_tokenizers(synthetic_source, seed=7)
+    with pytest.raises(CacheMismatchError, match="built with tokenizers .* rebuild it with rynn-tokenize"):
+        TokenCache.open(token_cache.dir, other)
+    with pytest.raises(CacheMismatchError, match="built with tokenizers"):
+        build_cache(synthetic_source, other, token_cache.dir, progress=False)
+
+
+def test_rebuild_with_overwrite_and_missing_cache(synthetic_source, tmp_path):
+    tok = fit_tokenizers(synthetic_source, seed=3)
+    built = build_cache(synthetic_source, tok, tmp_path / "c", progress=False)
+    reused = build_cache(synthetic_source, tok, tmp_path / "c", progress=False)
+    assert np.array_equal(built.codes("wrist", [1, 2]), reused.codes("wrist", [1, 2]))
+    other = fit_tokenizers(synthetic_source, seed=4)
+    assert build_cache(synthetic_source, other, tmp_path / "c", overwrite=True, progress=False).fingerprint == \
+        other.fingerprint()
+    with pytest.raises(FileNotFoundError, match="no complete token cache"):
+        TokenCache(tmp_path / "none")
+
+
+def test_dataset_missing_features_or_other_dataset_is_refused(token_cache, tmp_path):
+    root = tmp_path / "one_view"
+    make_synthetic_dataset(root, num_episodes=1, episode_length=3, image_size=32, views=("agentview",))
+    with pytest.raises(DatasetFeatureError, match=r"lacks feature\(s\) \['observation.images.wrist'\]"):
+        LeRobotSource(root)
+    one_view = LeRobotSource(root, views=("agentview",))
+    with pytest.raises(CacheMismatchError, match="was built from dataset"):
+        token_cache.check_dataset(one_view)
+    with pytest.raises(FileNotFoundError, match="not a LeRobotDataset"):
+        LeRobotSource(tmp_path / "nothing")
+
+
+def test_video_datasets_decode_to_the_same_frames_as_image_datasets(tmp_path):
+    make_synthetic_dataset(tmp_path / "img", num_episodes=2, episode_length=5, image_size=32, seed=5)
+    make_synthetic_dataset(tmp_path / "vid", num_episodes=2, episode_length=5, image_size=32, seed=5, use_videos=True)
+    img, vid = LeRobotSource(tmp_path / "img"), LeRobotSource(tmp_path / "vid")
+    assert vid.dataset.meta.video_keys and not img.dataset.meta.video_keys
+    rows = np.array([0, 4, 5, 9])  # both episodes' first and last frames
+    a, b = img.frames("wrist", rows).astype(float), vid.frames("wrist", rows).astype(float)
+    assert b.shape == a.shape and np.abs(a - b).mean() < 8  # lossy codec, same frames
+    assert np.abs(a[0] - b[3]).mean() > np.abs(a[3] - b[3]).mean()  # and in the right order

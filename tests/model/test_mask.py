@@ -1,0 +1,93 @@
+"""The action-attention mask: equal to a straightforward loop reference on random layouts, plus its rules."""
+
+import numpy as np
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rynn.constants import SEG_ACTION, SEG_PAD, SEG_PROMPT, SEG_TARGET
+from rynn.model.mask import build_allowed, build_attention_mask
+
+
+def reference_allowed(segment_ids: torch.Tensor) -> torch.Tensor:
+    """The rules of DESIGN.md written token by token (slow, obviously right)."""
+    b, t = segment_ids.shape
+    out = torch.zeros(b, t, t, dtype=torch.bool)
+    for n in range(b):
+        seg = segment_ids[n].tolist()
+        for q in range(t):
+            if seg[q] == SEG_PAD:
+                out[n, q, q] = True
+                continue
+            for k in range(q + 1):
+                if seg[k] == SEG_PAD:
+                    continue
+                if seg[q] >= SEG_ACTION and seg[k] >= SEG_ACTION and seg[k] < seg[q]:
+                    continue
+                out[n, q, k] = True
+    return out
+
+
+def random_layout(rng: np.random.Generator, t: int, chunk: int) -> list[int]:
+    """prompt, then maybe an action chunk (steps of random length), a target, right padding."""
+    seg = [SEG_PROMPT] * int(rng.integers(1, max(2, t // 2)))
+    if rng.random() < 0.7:
+        for j in range(chunk):
+            seg += [SEG_ACTION + j] * int(rng.integers(1, 5))
+    seg += [SEG_TARGET] * int(rng.integers(0, 4))
+    return (seg + [SEG_PAD] * t)[:t] if rng.random() < 0.6 else seg[:t]
+
+
+def random_batch(seed: int, b: int = 4, chunk: int = 3) -> torch.Tensor:
+    rng = np.random.default_rng(seed)
+    layouts = [random_layout(rng, 40, chunk) for _ in range(b)]
+    t = max(len(x) for x in layouts)
+    return torch.tensor([x + [SEG_PAD] * (t - len(x)) for x in layouts])
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_vectorised_mask_equals_the_loop_reference_on_seeded_layouts(seed):
+    seg = random_batch(seed)
+    assert torch.equal(build_allowed(seg), reference_allowed(seg))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.lists(st.integers(0, SEG_ACTION + 5), min_size=1, max_size=24), min_size=1, max_size=4))
+def test_vectorised_mask_equals_the_loop_reference_on_arbitrary_segments(rows):
+    t = max(len(r) for r in rows)
+    seg = torch.tensor([r + [SEG_PAD] * (t - len(r)) for r in rows])
+    assert torch.equal(build_allowed(seg), reference_allowed(seg))
+
+
+def test_float_mask_values_shape_and_dtype():
+    seg = random_batch(0)
+    for dtype in (torch.float32, torch.bfloat16):
+        mask = build_attention_mask(seg, dtype=dtype)
+        assert mask.shape == (seg.shape[0], 1, seg.shape[1], seg.shape[1]) and mask.dtype == dtype
+        allowed = reference_allowed(seg)
+        assert (mask[:, 0][allowed] == 0).all()
+        assert (mask[:, 0][~allowed] == torch.finfo(dtype).min).all()
+        assert torch.isfinite(torch.softmax(mask.float(), -1)).all()  # every row has an allowed key
+
+
+def test_the_rules_on_a_hand_written_layout():
+    P, T, A = SEG_PROMPT, SEG_TARGET, SEG_ACTION
+    seg = torch.tensor([[P, P, A, A, A + 1, A + 1, A + 2, T, SEG_PAD]])
+    allowed = build_allowed(seg)[0]
+    assert allowed[4, :2].all() and allowed[4, 4]  # step 1 sees the prompt and itself
+    assert not allowed[4, 2:4].any()  # ... but not step 0
+    assert not allowed[6, 2:6].any() and allowed[6, :2].all()  # step 2 sees neither 0 nor 1
+    assert allowed[3, 2] and not allowed[2, 3]  # causal inside a step
+    assert allowed[7, :8].all()  # the trailing eos attends everything before it
+    assert not allowed[:8, 8].any() and allowed[8].tolist() == [False] * 8 + [True]  # pad: only itself
+
+
+def test_world_model_input_actions_are_plain_causal_prompt():
+    seg = torch.tensor([[SEG_PROMPT] * 6 + [SEG_TARGET] * 4])
+    assert torch.equal(build_allowed(seg)[0], torch.ones(10, 10, dtype=torch.bool).tril())
+
+
+def test_bad_shape_is_refused():
+    with pytest.raises(ValueError, match=r"expected segment_ids of shape \(B, T\), got \(5,\)"):
+        build_attention_mask(torch.zeros(5, dtype=torch.long))

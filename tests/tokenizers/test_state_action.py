@@ -1,0 +1,88 @@
+"""State/action tokenizer: bins, round-trip error bound, clipping counts, kept gripper dimension, save/load."""
+
+import numpy as np
+import pytest
+
+from rynn.tokenizers.state_action import StateActionConfig, StateActionTokenizer
+
+
+@pytest.fixture
+def data():
+    rng = np.random.default_rng(0)
+    states = rng.normal(0.0, [0.1, 0.2, 0.3, 1, 2, 3, 0.01, 0.02], size=(500, 8)).astype(np.float32)
+    actions = rng.uniform(-1, 1, size=(500, 7)).astype(np.float32) * [0.5, 1, 1, 0.2, 0.2, 0.2, 1]
+    actions[:, 6] = np.sign(actions[:, 6])
+    return states, actions
+
+
+def test_round_trip_error_is_at_most_half_a_bin_inside_the_range(data):
+    states, actions = data
+    tok = StateActionTokenizer.fit(states, actions)
+    for kind, x in (("state", states), ("action", actions)):
+        st = tok.stats[kind]
+        half_bin = tok.bin_width / 2 * (st.high - st.low) / 2  # in raw units, per dimension
+        err = np.abs(tok.decode(kind, tok.encode(kind, x)) - x)
+        assert np.all(err <= half_bin + 1e-6), (kind, (err - half_bin).max())
+        assert err.max() > 0.3 * half_bin.min()  # the bound is tight, not vacuous
+    assert tok.clip_counts == {"state": 0, "action": 0}
+
+
+def test_bins_cover_0_to_n_bins_minus_1_uniformly():
+    tok = StateActionTokenizer.fit(np.zeros((2, 8)), np.zeros((2, 7)))
+    xn = np.linspace(-1, 1, 10_001)
+    bins = tok.bins_from_normalized(xn)
+    assert bins.min() == 0 and bins.max() == tok.n_bins - 1 == 255
+    assert len(np.unique(bins)) == 256
+    centres = tok.normalized_from_bins(np.arange(256))
+    assert np.allclose(np.diff(centres), 2 / 256) and np.isclose(centres[0], -1 + 1 / 256)
+
+
+def test_values_outside_the_range_are_clipped_and_counted(data):
+    states, actions = data
+    tok = StateActionTokenizer.fit(states, actions)
+    far = actions[:3].copy()
+    far[:, 0] = 100.0
+    bins = tok.encode("action", far)
+    assert (bins[:, 0] == 255).all() and tok.clip_counts["action"] == 3
+    assert np.allclose(tok.normalize("action", far)[:, 0], 1.0)
+
+
+def test_gripper_is_kept_as_is_and_stats_use_quantiles_when_asked(data):
+    states, actions = data
+    tok = StateActionTokenizer.fit(states, actions * [1, 1, 1, 1, 1, 1, 0.5])  # gripper never reaches +-1
+    assert tok.stats["action"].low[6] == -1 and tok.stats["action"].high[6] == 1
+    assert np.allclose(tok.normalize("action", actions)[:, 6], actions[:, 6])
+    q = StateActionTokenizer.fit(states, actions, StateActionConfig(stats="quantile"))
+    assert np.allclose(q.stats["state"].low, np.quantile(states, 0.01, axis=0))
+    assert q.encode("state", states) is not None and q.clip_counts["state"] > 0
+
+
+def test_normalize_unnormalize_are_inverse_and_constant_dims_are_safe(data):
+    states, actions = data
+    states[:, 3] = 0.5  # a constant dimension
+    tok = StateActionTokenizer.fit(states, actions)
+    back = tok.unnormalize("state", tok.normalize("state", states))
+    assert np.allclose(back, states, atol=1e-5)
+    assert np.isfinite(tok.normalize("state", states)).all()
+
+
+def test_save_load_round_trip(data, tmp_path):
+    states, actions = data
+    tok = StateActionTokenizer.fit(states, actions, StateActionConfig(stats="quantile", quantiles=(0.05, 0.95)))
+    tok.save(tmp_path)
+    again = StateActionTokenizer.load(tmp_path)
+    assert again.config == tok.config
+    assert np.array_equal(again.encode("state", states), tok.encode("state", states))
+    assert np.array_equal(again.stats["action"].high, tok.stats["action"].high)
+
+
+def test_bad_input_errors_name_the_value():
+    tok = StateActionTokenizer.fit(np.zeros((2, 8)), np.zeros((2, 7)))
+    with pytest.raises(ValueError, match=r"expected action of shape \(\.\.\., 7\), got \(3, 8\)"):
+        tok.encode("action", np.zeros((3, 8)))
+    with pytest.raises(ValueError, match=r"bin ids must lie in \[0, 256\)"):
+        tok.decode("state", np.full(8, 256))
+    with pytest.raises(ValueError, match="stats must be"):
+        StateActionConfig(stats="mean")
+    with pytest.raises(ValueError, match="action_keep_dims entry 9"):
+        StateActionTokenizer.fit(np.zeros((2, 8)), np.zeros((2, 7)), StateActionConfig(action_keep_dims=(9,)))
