@@ -1,0 +1,51 @@
+# Tiny recipe: a ~4M-parameter Llama-style model on the spatial suite, about 15 minutes on 2 CPU cores.
+#   accelerate launch --config_file recipes/accelerate/cpu.yaml -m rynn.train recipes/tiny-cpu.yaml
+#   rynn-train recipes/tiny-cpu.yaml train.steps=200          (any key can be overridden like this)
+# Needs the recorded dataset (rynn-record --suite spatial --out data/spatial) and a tokenizer set
+# (rynn-tokenizer ... --out runs/tokenizers/spatial); VQ codes are cached under data/cache on first use.
+name: tiny-cpu
+out_dir: runs
+model:
+  chunk_size: 5          # K
+  history: 2             # M image frames per view
+  views: [agentview, wrist]
+  backbone:
+    kind: llama
+    hidden_size: 256
+    num_layers: 4
+    num_heads: 4
+    intermediate_size: 688
+    max_position_embeddings: 1024
+    attn_implementation: sdpa
+  head:
+    hidden_size: 128
+    num_layers: 2
+    num_heads: 4
+  loss:
+    w_action: 1.0
+    w_img: 1.0
+    alpha: 10.0
+    z_loss: 0.0
+data:
+  datasets: [data/spatial]
+  tokenizers: runs/tokenizers/spatial
+  cache_dir: data/cache
+  wm_ratio: 0.5
+  held_out_fraction: 0.1
+  num_workers: 0
+train:
+  steps: 450
+  batch_size: 16
+  grad_accum: 1
+  lr: 1.0e-3
+  min_lr_ratio: 0.1
+  warmup_steps: 30
+  weight_decay: 0.05
+  grad_clip: 1.0
+  mixed_precision: 'no'
+  seed: 0
+  log_every: 10
+  eval_every: 50
+  eval_batches: 4
+  save_every: 100
+  keep_last: 3

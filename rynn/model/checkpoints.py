@@ -1,0 +1,124 @@
+"""Run checkpoints: `runs/<name>/checkpoints/step_000200/` holding a model folder plus the training state.
+
+    step_000200/
+      config.json  backbone/  model.safetensors  tokenizers/  vocab.json   (rynn/model/pretrained.py)
+      train_config.json                                                    (the resolved recipe)
+      training_state/                        (accelerate: optimizer, scheduler, RNG of every process; progress.json)
+    last -> step_000200                                                    (a relative symlink, replaced atomically)
+
+A checkpoint is written into a hidden temporary folder and renamed into place, so a crash never leaves a
+half-written `step_*` folder; `last` moves only after the rename.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+from pathlib import Path
+from typing import Any
+
+from accelerate import Accelerator
+
+from rynn.config import save_json
+from rynn.model.config import RynnConfig
+from rynn.model.pretrained import CONFIG_FILE, CheckpointMismatchError
+
+CHECKPOINTS_DIR = "checkpoints"
+LAST = "last"
+STATE_DIR = "training_state"
+PROGRESS_FILE = "progress.json"
+TRAIN_CONFIG_FILE = "train_config.json"
+_STEP_RE = re.compile(r"^step_(\d+)$")
+
+
+def step_dir_name(step: int) -> str:
+    return f"step_{step:06d}"
+
+
+def checkpoints_dir(run_dir: str | Path) -> Path:
+    return Path(run_dir) / CHECKPOINTS_DIR
+
+
+def list_checkpoints(run_dir: str | Path) -> list[Path]:
+    """Complete checkpoints of a run, oldest first."""
+    root = checkpoints_dir(run_dir)
+    if not root.is_dir():
+        return []
+    found = [(int(m.group(1)), p) for p in root.iterdir() if (m := _STEP_RE.match(p.name)) and p.is_dir()]
+    return [p for _, p in sorted(found)]
+
+
+def latest(run_dir: str | Path) -> Path | None:
+    """The checkpoint `last` points to (or the newest step folder if the link is missing); None if none."""
+    link = checkpoints_dir(run_dir) / LAST
+    if link.is_dir():
+        return link.resolve()
+    found = list_checkpoints(run_dir)
+    return found[-1] if found else None
+
+
+def save(
+    acc: Accelerator,
+    run_dir: str | Path,
+    step: int,
+    model: Any,
+    state_dict: dict,
+    tokenizers: Any,
+    recipe: Any,
+    keep_last: int,
+) -> Path:
+    """Write checkpoint `step` on every process (accelerate's state is collective), publish it on the main one."""
+    root = checkpoints_dir(run_dir)
+    final = root / step_dir_name(step)
+    tmp = root / f".tmp_{final.name}"
+    if acc.is_main_process:
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir(parents=True)
+    acc.wait_for_everyone()
+    acc.save_state(str(tmp / STATE_DIR))
+    if acc.is_main_process:
+        model.save_pretrained(tmp, tokenizers, state_dict)
+        save_json(recipe, tmp / TRAIN_CONFIG_FILE)
+        (tmp / STATE_DIR / PROGRESS_FILE).write_text(json.dumps({"step": step}) + "\n")
+        if final.exists():  # the same step saved again (e.g. Ctrl-C right after a periodic save)
+            shutil.rmtree(final)
+        os.replace(tmp, final)
+        _point_last(root, final.name)
+        _prune(run_dir, keep_last)
+    acc.wait_for_everyone()
+    return final
+
+
+def restore(acc: Accelerator, checkpoint: str | Path, tokenizer_fingerprint: str) -> int:
+    """Load model, optimizer, scheduler and RNG state from a checkpoint; returns the step it was taken at.
+
+    Refuses a checkpoint trained with other tokenizers than the ones in use (its ids would mean other tokens).
+    """
+    state = Path(checkpoint) / STATE_DIR
+    progress = state / PROGRESS_FILE
+    if not progress.is_file():
+        raise FileNotFoundError(f"{checkpoint} has no {STATE_DIR}/{PROGRESS_FILE}: not a resumable checkpoint")
+    saved = RynnConfig.from_json(Path(checkpoint) / CONFIG_FILE).tokenizer_fingerprint
+    if saved != tokenizer_fingerprint:
+        raise CheckpointMismatchError(
+            f"cannot resume from {checkpoint}: it was trained with tokenizers {saved}, the recipe's are "
+            f"{tokenizer_fingerprint}; use another run name or the tokenizers it was trained with"
+        )
+    acc.load_state(str(state))
+    return int(json.loads(progress.read_text())["step"])
+
+
+def _point_last(root: Path, name: str) -> None:
+    """Atomically repoint `last` at `name` (create a new link, then rename it over the old one)."""
+    tmp = root / f".{LAST}.tmp"
+    if tmp.is_symlink() or tmp.exists():
+        tmp.unlink()
+    tmp.symlink_to(name, target_is_directory=True)
+    os.replace(tmp, root / LAST)
+
+
+def _prune(run_dir: str | Path, keep_last: int) -> None:
+    for old in list_checkpoints(run_dir)[:-keep_last]:
+        shutil.rmtree(old)

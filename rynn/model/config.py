@@ -1,0 +1,140 @@
+"""RynnConfig: the validated, serialisable description of a RynnModel (backbone, heads, losses, sample layout)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from rynn.config import ConfigError, from_dict, to_dict
+from rynn.constants import ACTION_DIM, VIEWS
+
+BACKBONE_KINDS = ("llama", "chameleon", "pretrained")
+# Attention kernels that honour a float additive 4-D mask (the action-attention mask needs one); flash-attention
+# takes only padding masks, so it would silently drop the action-attention rule.
+ATTN_IMPLEMENTATIONS = ("sdpa", "eager")
+
+
+def _check(cond: bool, msg: str) -> None:
+    if not cond:
+        raise ConfigError(msg)
+
+
+@dataclass
+class BackboneConfig:
+    """The decoder-only transformer.
+
+    kind: `llama` (built from the sizes below, random init), `chameleon` (same, Chameleon blocks with qk-norm),
+    or `pretrained` (a local Hugging Face causal-LM folder at `pretrained_path`; the sizes below are ignored and
+    its embeddings and output layer are resized to the shared vocabulary).
+    """
+
+    kind: str = "llama"
+    hidden_size: int = 256
+    num_layers: int = 4
+    num_heads: int = 4
+    num_kv_heads: int | None = None  # None: same as num_heads (no grouped-query attention)
+    intermediate_size: int = 688
+    max_position_embeddings: int = 2048
+    rope_theta: float = 10000.0
+    attn_implementation: str = "sdpa"
+    pretrained_path: str | None = None
+    gradient_checkpointing: bool = False
+
+    def __post_init__(self) -> None:
+        _check(self.kind in BACKBONE_KINDS, f"backbone.kind must be one of {BACKBONE_KINDS}, got {self.kind!r}")
+        _check(
+            self.attn_implementation in ATTN_IMPLEMENTATIONS,
+            f"backbone.attn_implementation must be one of {ATTN_IMPLEMENTATIONS}, got {self.attn_implementation!r}",
+        )
+        if self.kind == "pretrained":
+            _check(bool(self.pretrained_path), "backbone.kind 'pretrained' needs backbone.pretrained_path (a folder)")
+            return
+        for name in ("hidden_size", "num_layers", "num_heads", "intermediate_size", "max_position_embeddings"):
+            _check(getattr(self, name) > 0, f"backbone.{name} must be > 0, got {getattr(self, name)}")
+        _check(
+            self.hidden_size % self.num_heads == 0,
+            f"backbone.hidden_size ({self.hidden_size}) must be divisible by num_heads ({self.num_heads})",
+        )
+        kv = self.num_kv_heads or self.num_heads
+        _check(self.num_heads % kv == 0, f"backbone.num_heads ({self.num_heads}) not divisible by num_kv_heads ({kv})")
+
+
+@dataclass
+class ContinuousHeadConfig:
+    """The continuous action head: K x action_dim queries, a small bidirectional transformer, an MLP per step."""
+
+    enabled: bool = True
+    hidden_size: int = 128
+    num_layers: int = 2
+    num_heads: int = 4
+    mlp_ratio: int = 4
+    dropout: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("hidden_size", "num_layers", "num_heads", "mlp_ratio"):
+            _check(getattr(self, name) > 0, f"head.{name} must be > 0, got {getattr(self, name)}")
+        _check(
+            self.hidden_size % self.num_heads == 0,
+            f"head.hidden_size ({self.hidden_size}) must be divisible by head.num_heads ({self.num_heads})",
+        )
+        _check(0.0 <= self.dropout < 1.0, f"head.dropout must be in [0, 1), got {self.dropout}")
+
+
+@dataclass
+class LossConfig:
+    """Weights of the unified loss L = CE_action + w_img * CE_image + alpha * L1 + z_loss * mean(logsumexp^2)."""
+
+    w_action: float = 1.0
+    w_img: float = 1.0
+    alpha: float = 10.0
+    z_loss: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("w_action", "w_img", "alpha", "z_loss"):
+            _check(getattr(self, name) >= 0, f"loss.{name} must be >= 0, got {getattr(self, name)}")
+
+
+@dataclass
+class RynnConfig:
+    """Everything needed to rebuild a RynnModel; saved as config.json beside model.safetensors.
+
+    vocab_size is taken from the Vocabulary (0 in a recipe means "fill in from the tokenizer set").
+    chunk_size (K), history (M) and views also fix the sample layout the data pipeline builds.
+    """
+
+    vocab_size: int = 0
+    chunk_size: int = 5
+    action_dim: int = ACTION_DIM
+    history: int = 2
+    views: tuple[str, ...] = VIEWS
+    backbone: BackboneConfig = field(default_factory=BackboneConfig)
+    head: ContinuousHeadConfig = field(default_factory=ContinuousHeadConfig)
+    loss: LossConfig = field(default_factory=LossConfig)
+    tokenizer_fingerprint: str = ""  # TokenizerSet.fingerprint() of the tokenizers this model was built for
+
+    def __post_init__(self) -> None:
+        _check(self.vocab_size >= 0, f"vocab_size must be >= 0, got {self.vocab_size}")
+        _check(self.chunk_size > 0, f"chunk_size (K) must be > 0, got {self.chunk_size}")
+        _check(self.action_dim > 0, f"action_dim must be > 0, got {self.action_dim}")
+        _check(self.history > 0, f"history must be > 0, got {self.history}")
+        self.views = tuple(self.views)
+        _check(len(self.views) > 0, "views must name at least one camera view")
+        _check(len(set(self.views)) == len(self.views), f"views must be distinct, got {self.views}")
+
+    def with_vocab(self, vocab_size: int, fingerprint: str = "") -> RynnConfig:
+        """A copy with the vocabulary size (and tokenizer fingerprint) filled in."""
+        return dataclasses.replace(self, vocab_size=vocab_size, tokenizer_fingerprint=fingerprint)
+
+    def to_dict(self) -> dict[str, Any]:
+        return to_dict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> RynnConfig:
+        return from_dict(cls, data)
+
+    @classmethod
+    def from_json(cls, path: str | Path) -> RynnConfig:
+        return from_dict(cls, json.loads(Path(path).read_text()))

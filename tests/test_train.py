@@ -1,0 +1,227 @@
+"""The training loop: exact resume, Ctrl-C, NaN stop, checkpoint layout, recipes, and the real entry point."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from rynn.config import ConfigError, apply_overrides, from_dict, load_yaml
+from rynn.data.lerobot_io import DatasetFeatureError, LeRobotSource
+from rynn.data.synthetic import SYNTHETIC_TASKS, make_synthetic_dataset
+from rynn.model import checkpoints as ckpt
+from rynn.model.pretrained import CheckpointMismatchError, load_pretrained
+from rynn.model.rynn_model import RynnModel
+from rynn.tokenizers import (
+    StateActionConfig,
+    StateActionTokenizer,
+    TextConfig,
+    TextTokenizer,
+    TokenizerSet,
+    VQConfig,
+    VQTokenizer,
+)
+import rynn.train as rt
+from rynn.train import NonFiniteLossError, Recipe, StepBatches, load_recipe
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    """Tiny models run fastest on one thread; on a shared 2-core machine two threads mostly wait for each other."""
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(n)
+
+
+@pytest.fixture(scope="module")
+def data_dir(tmp_path_factory) -> Path:
+    """A 6-episode synthetic LeRobotDataset and a tiny (untrained) tokenizer set for it."""
+    root = tmp_path_factory.mktemp("train_data")
+    make_synthetic_dataset(root / "ds" / "synth", num_episodes=6, episode_length=12, image_size=32)
+    src = LeRobotSource(root / "ds" / "synth")
+    vq = VQTokenizer(VQConfig(image_size=32, factor=8, codebook_size=32, code_dim=8, channels=(8,) * 4,
+                              kmeans_init=False))
+    text = TextTokenizer.train(list(SYNTHETIC_TASKS) * 4, TextConfig(vocab_size=40))
+    sa = StateActionTokenizer.fit(src.states, src.actions, StateActionConfig(n_bins=32))
+    TokenizerSet.build(vq, text, sa).save(root / "tok")
+    return root
+
+
+def recipe_dict(data_dir: Path, out_dir: Path, name: str, **train) -> dict:
+    return {
+        "name": name,
+        "out_dir": str(out_dir),
+        "model": {
+            "chunk_size": 3,
+            "backbone": {"hidden_size": 32, "num_layers": 2, "num_heads": 2, "intermediate_size": 64},
+            "head": {"hidden_size": 16, "num_layers": 1, "num_heads": 2, "dropout": 0.1},  # RNG must resume too
+        },
+        "data": {
+            "datasets": [str(data_dir / "ds" / "synth")],
+            "tokenizers": str(data_dir / "tok"),
+            "cache_dir": str(data_dir / "cache"),
+            "held_out_fraction": 0.2,
+        },
+        "train": {"steps": 4, "batch_size": 4, "grad_accum": 2, "warmup_steps": 1, "log_every": 1,
+                  "eval_every": 2, "eval_batches": 1, "save_every": 2, "keep_last": 2, **train},
+    }
+
+
+def run(data_dir: Path, out_dir: Path, name: str, stop_at: int | None = None, **train) -> dict[int, dict]:
+    """Train a recipe in-process; record the logs of every step; raise KeyboardInterrupt after `stop_at`."""
+    history: dict[int, dict] = {}
+
+    def on_step(step: int, logs: dict) -> None:
+        history[step] = dict(logs)
+        if step == stop_at:
+            raise KeyboardInterrupt
+
+    rt.train(from_dict(Recipe, recipe_dict(data_dir, out_dir, name, **train)), on_step=on_step)
+    return history
+
+
+def test_interrupted_run_resumes_to_the_same_losses(data_dir, tmp_path):
+    full = run(data_dir, tmp_path, "full")
+    with pytest.raises(KeyboardInterrupt):
+        run(data_dir, tmp_path, "cut", stop_at=1)  # Ctrl-C after step 1: saves step 1 before exiting
+    assert ckpt.latest(tmp_path / "cut").name == "step_000001"
+    resumed = run(data_dir, tmp_path, "cut")
+    assert sorted(resumed) == [2, 3, 4]
+    for step in (2, 3, 4):
+        for key in ("loss/total", "loss/action_ce", "loss/image_ce", "loss/action_l1", "train/lr"):
+            assert resumed[step][key] == pytest.approx(full[step][key], rel=1e-6, abs=1e-7), (step, key)
+    assert full[4]["loss/total"] != full[1]["loss/total"]  # the model did train
+
+
+def test_checkpoint_folder_layout_pruning_and_reload(data_dir, tmp_path):
+    run(data_dir, tmp_path, "layout", steps=3, save_every=1, keep_last=2)
+    root = tmp_path / "layout" / "checkpoints"
+    assert sorted(p.name for p in root.iterdir()) == ["last", "step_000002", "step_000003"]
+    assert (root / "last").is_symlink() and (root / "last").resolve().name == "step_000003"
+    step = root / "step_000003"
+    for name in ("config.json", "model.safetensors", "train_config.json", "vocab.json", "tokenizers",
+                 "training_state/progress.json"):
+        assert (step / name).exists(), name
+    saved = from_dict(Recipe, load_yaml(step / "train_config.json"))
+    assert saved.train.steps == 3 and saved.model.vocab_size > 0  # the resolved recipe, vocab filled in
+    model, tokenizers = load_pretrained(step)
+    assert len(tokenizers.vocab) == model.config.vocab_size
+    assert not list(root.glob(".tmp*"))
+
+
+def test_resume_refuses_a_run_trained_with_other_tokenizers(data_dir, tmp_path):
+    run(data_dir, tmp_path, "tok", steps=1, save_every=1)
+    other = tmp_path / "other_tok"
+    shutil.copytree(data_dir / "tok", other)
+    tokenizers = TokenizerSet.load(other)
+    torch.nn.init.normal_(next(tokenizers.vq.parameters()))  # same sizes, different weights
+    tokenizers.save(other)
+    d = recipe_dict(data_dir, tmp_path, "tok", steps=2)
+    d["data"]["tokenizers"], d["data"]["cache_dir"] = str(other), str(tmp_path / "other_cache")
+    with pytest.raises(CheckpointMismatchError, match="tokenizers"):
+        rt.train(from_dict(Recipe, d))
+
+
+def test_nonfinite_loss_stops_and_keeps_the_last_good_checkpoint(data_dir, tmp_path, monkeypatch):
+    real_forward = RynnModel.forward
+    calls = {"n": 0}
+
+    def forward(self, batch):
+        calls["n"] += self.training  # count training micro-batches only (not held-out evaluation)
+        loss, logs = real_forward(self, batch)
+        if calls["n"] > 2 * 2:  # poison step 3 (2 micro-batches per step)
+            loss, logs = loss * float("nan"), dict(logs, **{"loss/total": float("nan")})
+        return loss, logs
+
+    monkeypatch.setattr(RynnModel, "forward", forward)
+    with pytest.raises(NonFiniteLossError, match=r"step 3 .*loss/action_ce="):
+        run(data_dir, tmp_path, "nan", eval_every=100)
+    root = tmp_path / "nan" / "checkpoints"
+    assert ckpt.latest(tmp_path / "nan").name == "step_000002"
+    assert not (root / "step_000003").exists()
+    model, _ = load_pretrained(root / "last")
+    assert all(torch.isfinite(p).all() for p in model.parameters())
+
+
+def test_step_batches_are_seeded_sharded_and_cover_each_epoch():
+    a = StepBatches(10, batch_size=2, seed=3, start=0, rank=0, world=2)
+    b = StepBatches(10, batch_size=2, seed=3, start=0, rank=1, world=2)
+    first_epoch = [i for g in range(3) for s in (a, b) for i in s.batch(g)][:10]
+    assert sorted(first_epoch) == list(range(10))
+    assert a.batch(7) == StepBatches(10, 2, seed=3, start=7, rank=0, world=2).batch(7)
+    assert next(iter(StepBatches(10, 2, seed=3, start=7, rank=0, world=2))) == a.batch(7)
+    assert a.batch(0) != StepBatches(10, 2, seed=4, start=0, rank=0, world=2).batch(0)
+
+
+@pytest.mark.parametrize("name", ["tiny-cpu", "base-gpu", "chameleon-7b"])
+def test_shipped_recipes_parse(name):
+    overrides = ["model.backbone.pretrained_path=/some/local/chameleon"] if name == "chameleon-7b" else []
+    recipe = load_recipe(REPO / "recipes" / f"{name}.yaml", overrides)
+    assert recipe.name == name and recipe.data.datasets
+
+
+def test_unknown_recipe_keys_are_named():
+    with pytest.raises(ConfigError, match="stepz"):
+        load_recipe(REPO / "recipes" / "tiny-cpu.yaml", ["train.stepz=3"])
+    with pytest.raises(ConfigError, match="bogus"):
+        from_dict(Recipe, apply_overrides({}, ["model.head.bogus=1"]))
+
+
+def test_missing_dataset_feature_is_named(data_dir, tmp_path):
+    d = recipe_dict(data_dir, tmp_path, "views")
+    d["model"]["views"] = ["agentview", "top"]
+    with pytest.raises(DatasetFeatureError, match="top"):
+        rt.train(from_dict(Recipe, d))
+
+
+@pytest.mark.slow
+def test_accelerate_launch_runs_two_steps(data_dir, tmp_path):
+    """The real entry point, as the README runs it, in a fresh process under `accelerate launch` on CPU."""
+    recipe = tmp_path / "recipe.yaml"
+    import yaml
+
+    recipe.write_text(yaml.safe_dump(recipe_dict(data_dir, tmp_path, "launch", steps=2, save_every=2)))
+    accelerate = shutil.which("accelerate", path=str(Path(sys.executable).parent)) or "accelerate"
+    cmd = [accelerate, "launch", "--config_file", str(REPO / "recipes" / "accelerate" / "cpu.yaml"),
+           "-m", "rynn.train", str(recipe), "train.grad_accum=1", "train.mixed_precision=no"]
+    env = dict(os.environ, HF_HUB_OFFLINE="1", OMP_NUM_THREADS="1")
+    out = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    assert ckpt.latest(tmp_path / "launch").name == "step_000002"
+    saved = load_yaml(tmp_path / "launch" / "checkpoints" / "last" / "train_config.json")
+    assert saved["train"]["grad_accum"] == 1  # the command-line override reached the saved config
+    model, _ = load_pretrained(tmp_path / "launch" / "checkpoints" / "last")
+    assert np.isfinite(model.action_head.queries.sum().item())
+
+
+@pytest.mark.slow
+def test_sigterm_saves_the_current_step_and_exits(data_dir, tmp_path):
+    """A preempted job (SIGTERM) checkpoints where it stopped, like Ctrl-C, and the next run resumes there."""
+    import signal
+    import time
+
+    import yaml
+
+    recipe = tmp_path / "recipe.yaml"
+    recipe.write_text(yaml.safe_dump(recipe_dict(data_dir, tmp_path, "term", steps=100000, save_every=100000,
+                                                 eval_every=100000, log_every=100000)))
+    env = dict(os.environ, HF_HUB_OFFLINE="1", OMP_NUM_THREADS="1")
+    proc = subprocess.Popen([sys.executable, "-m", "rynn.train", str(recipe)], cwd=tmp_path, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while not (tmp_path / "term" / "tensorboard").exists() and time.time() < deadline:
+        time.sleep(0.5)
+    time.sleep(6)  # past the step-0 evaluation, into the training steps
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=120) == 130
+    last = ckpt.latest(tmp_path / "term")
+    assert last is not None and 0 < int(last.name.removeprefix("step_")) < 100000
