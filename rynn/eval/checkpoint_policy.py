@@ -1,0 +1,94 @@
+"""Checkpoint folders as rynn-eval policies: a loader registered with `rynn.eval.policies.register_policy_loader`.
+
+The loader accepts a RynnModel folder (config.json + model.safetensors, e.g. `runs/tiny/checkpoints/last`) or a run
+folder (its latest checkpoint) and returns a picklable factory. Each worker process loads the model once and
+shares it between the policies it builds (one per task). Options: mode, device, n_action_steps, decoding,
+temperature, top_k, threads (torch intra-op threads; default 1 inside a worker process).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from rynn.eval.policies import register_policy_loader
+from rynn.model import checkpoints
+from rynn.model.config import RynnConfig
+from rynn.model.pretrained import CONFIG_FILE, WEIGHTS_FILE
+
+OPTION_KEYS = ("mode", "device", "n_action_steps", "decoding", "temperature", "top_k", "threads")
+
+
+def is_model_folder(path: Path) -> bool:
+    """Whether `path` holds a saved RynnModel."""
+    return (path / CONFIG_FILE).is_file() and (path / WEIGHTS_FILE).is_file()
+
+
+@lru_cache(maxsize=4)
+def _load(folder: str, device: str | None) -> tuple[Any, Any, Any]:
+    """(model, tokenizers, sample config) of a folder, loaded once per process."""
+    from rynn.model.pretrained import load_pretrained
+    from rynn.policy import sample_config_of
+
+    model, tokenizers = load_pretrained(folder)
+    if tokenizers is None:
+        raise ValueError(f"{folder} has no tokenizers/: a policy needs the checkpoint's own tokenizers")
+    return model, tokenizers, sample_config_of(Path(folder), model)
+
+
+@dataclass(frozen=True)
+class CheckpointPolicyFactory:
+    """Picklable `factory(env) -> RynnPolicy` for a checkpoint folder."""
+
+    folder: str
+    options: tuple[tuple[str, Any], ...] = ()
+
+    def __call__(self, env: gym.Env | None = None) -> Any:
+        from rynn.policy import PolicyConfig, RynnPolicy
+
+        opts = dict(self.options)
+        device = opts.pop("device", None)
+        _set_threads(opts.pop("threads", None))
+        model, tokenizers, sample_config = _load(self.folder, device)
+        return RynnPolicy(model, tokenizers, sample_config, PolicyConfig(**opts), device)
+
+
+def _set_threads(threads: int | None) -> None:
+    """Intra-op threads of this process: as asked, else 1 in a worker process (N workers already share the cores;
+    oversubscribed threads make a small model many times slower), else torch's default."""
+    import torch
+
+    if threads is None and multiprocessing.parent_process() is not None:
+        threads = 1
+    if threads is not None:
+        torch.set_num_threads(int(threads))
+
+
+def checkpoint_loader(path: Path, options: Mapping[str, Any]) -> CheckpointPolicyFactory | None:
+    """A factory for a model folder or a run folder with checkpoints; None for anything else."""
+    path = Path(path)
+    if not is_model_folder(path):
+        latest = checkpoints.latest(path)
+        if latest is None or not is_model_folder(latest):
+            return None
+        path = latest
+    unknown = sorted(set(options) - set(OPTION_KEYS))
+    if unknown:
+        raise ValueError(f"unknown checkpoint policy options {unknown}; expected some of {list(OPTION_KEYS)}")
+    opts = tuple(sorted((k, v) for k, v in options.items() if v is not None))
+    from rynn.policy import PolicyConfig
+
+    # Fail fast here, in the parent, rather than in every worker.
+    config = PolicyConfig(**{k: v for k, v in opts if k not in ("device", "threads")})
+    if config.mode == "continuous" and not RynnConfig.from_json(path / CONFIG_FILE).head.enabled:
+        raise ValueError(f"{path} has no continuous action head: use --mode discrete")
+    return CheckpointPolicyFactory(str(path.resolve()), opts)
+
+
+register_policy_loader(checkpoint_loader)

@@ -1,0 +1,233 @@
+"""RynnPolicy: a trained RynnModel acting in the suite (reset / select_action / predict_action_chunk).
+
+The policy keeps the last M frames of every view (VQ-encoded with the checkpoint's own tokenizer, each frame once),
+builds the VLA prompt with the checkpoint's own SampleBuilder layout, predicts a K-step chunk with the continuous
+head (one forward pass) or the discrete head (KV cache, all K steps in parallel: A passes), un-normalises it with
+the checkpoint's own statistics and serves it from an action queue: the whole chunk open loop, or the first
+`n_action_steps` actions before re-planning. Observations may carry a leading batch dimension (several envs).
+"""
+
+from __future__ import annotations
+
+import json
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from rynn import decoding as dec
+from rynn.constants import STATE_DIM
+from rynn.data.samples import SampleBuilder, SampleConfig, VLAPrompt
+from rynn.model.checkpoints import TRAIN_CONFIG_FILE
+from rynn.model.pretrained import load_pretrained
+from rynn.model.rynn_model import RynnModel
+from rynn.observation import Observation, ObservationError, parse_observation
+from rynn.tokenizers import TokenizerSet
+
+MODES = ("continuous", "discrete")
+DECODINGS = ("parallel", "sequential", "uncached")
+
+
+@dataclass
+class PolicyConfig:
+    """How the policy acts.
+
+    mode: `continuous` (the regression head) or `discrete` (the LM head over action bins).
+    n_action_steps: actions executed from each chunk before re-planning; None executes the whole chunk open loop.
+    decoding: discrete decoding, `parallel` (A passes per chunk, KV cache), `sequential` (K * A one-token passes with
+        the KV cache) or `uncached` (K * A full-sequence forwards, the reference); the last two are for comparison.
+    temperature / top_k: discrete sampling inside the action bins (temperature 0 is greedy).
+    """
+
+    mode: str = "continuous"
+    n_action_steps: int | None = None
+    decoding: str = "parallel"
+    temperature: float = 0.0
+    top_k: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f"policy mode must be one of {MODES}, got {self.mode!r}")
+        if self.decoding not in DECODINGS:
+            raise ValueError(f"policy decoding must be one of {DECODINGS}, got {self.decoding!r}")
+        if self.n_action_steps is not None and self.n_action_steps < 1:
+            raise ValueError(f"n_action_steps must be >= 1 or None (whole chunk), got {self.n_action_steps}")
+        if self.temperature < 0:
+            raise ValueError(f"temperature must be >= 0, got {self.temperature}")
+        if self.top_k is not None and self.top_k < 1:
+            raise ValueError(f"top_k must be >= 1 or None, got {self.top_k}")
+
+
+def sample_config_of(folder: Path, model: RynnModel) -> SampleConfig:
+    """The sample layout the checkpoint was trained with: model config plus train_config.json's data section."""
+    data: dict[str, Any] = {}
+    if (folder / TRAIN_CONFIG_FILE).is_file():
+        data = json.loads((folder / TRAIN_CONFIG_FILE).read_text()).get("data", {})
+    defaults = SampleConfig()
+    cfg = model.config
+    return SampleConfig(
+        history=cfg.history, views=cfg.views, chunk=cfg.chunk_size,
+        use_state=bool(data.get("use_state", defaults.use_state)),
+        max_text_tokens=int(data.get("max_text_tokens", defaults.max_text_tokens)),
+    )
+
+
+class FrameHistory:
+    """The last M frames of every view per environment, oldest first (the first frame repeats at an episode start).
+
+    Frames are stored raw and VQ-encoded lazily, once, when a prediction needs them: with K > M most frames of an
+    open-loop chunk are never encoded at all.
+    """
+
+    def __init__(self, history: int, encode: Callable[[np.ndarray], np.ndarray]) -> None:
+        self.history, self.encode = history, encode  # encode: uint8 (N, H, W, 3) -> codes (N, h, w)
+        self.frames: deque[dict[str, np.ndarray]] = deque(maxlen=history)  # view -> (B, H, W, 3) images
+        self.codes: deque[dict[str, np.ndarray] | None] = deque(maxlen=history)  # view -> (B, h, w) codes
+
+    def push(self, images: dict[str, np.ndarray]) -> None:
+        self.frames.append(images)
+        self.codes.append(None)
+
+    def stacked(self, views: Sequence[str]) -> dict[str, np.ndarray]:
+        """{view: codes (B, M, h, w)}, padded at the front with the oldest frame; encodes what is missing at once."""
+        missing = [i for i, c in enumerate(self.codes) if c is None]
+        if missing:
+            raw = np.concatenate([self.frames[i][v] for i in missing for v in views])  # (n*V*B, H, W, 3)
+            flat = self.encode(raw)  # (n*V*B, h, w)
+            codes = flat.reshape(len(missing), len(views), -1, *flat.shape[1:])  # (n, V, B, h, w)
+            for j, i in enumerate(missing):
+                self.codes[i] = {v: codes[j, k] for k, v in enumerate(views)}
+        frames = list(self.codes)
+        frames = [frames[0]] * (self.history - len(frames)) + frames
+        return {v: np.stack([f[v] for f in frames], axis=1) for v in views}  # view -> (B, M, h, w)
+
+
+class RynnPolicy:
+    """A RynnModel plus its tokenizers acting as a policy; see the module docstring."""
+
+    def __init__(self, model: RynnModel, tokenizers: TokenizerSet, sample_config: SampleConfig,
+                 config: PolicyConfig | None = None, device: str | torch.device | None = None) -> None:
+        self.device = torch.device(device) if device is not None else dec.default_device()
+        self.model = model.to(self.device).eval()
+        self.tok = tokenizers
+        self.tok.vq.to(self.device).eval()
+        self.config = config or PolicyConfig()
+        if self.config.mode == "continuous" and model.action_head is None:
+            raise ValueError("mode 'continuous' needs a checkpoint with a continuous head (config.head.enabled)")
+        self.builder = SampleBuilder(tokenizers, sample_config)
+        if (self.config.n_action_steps or 0) > sample_config.chunk:
+            raise ValueError(f"n_action_steps ({self.config.n_action_steps}) exceeds the chunk size K "
+                             f"({sample_config.chunk}) of this checkpoint")
+        self.num_chunks_predicted = 0  # read by the evaluation harness (rynn.eval.policies.CHUNK_COUNTER_ATTR)
+        self.last_decode_passes = 0
+        self._generator = torch.Generator(device=self.device)
+        self.reset()
+
+    @classmethod
+    def from_pretrained(cls, folder: str | Path, mode: str = "continuous", device: str | torch.device | None = None,
+                        **config: Any) -> RynnPolicy:
+        """Load a checkpoint folder (model, tokenizers, statistics, sample layout); `config` goes to PolicyConfig."""
+        folder = Path(folder)
+        model, tokenizers = load_pretrained(folder)
+        if tokenizers is None:
+            raise ValueError(f"{folder} has no tokenizers/: a policy needs the checkpoint's own tokenizers")
+        return cls(model, tokenizers, sample_config_of(folder, model), PolicyConfig(mode=mode, **config), device)
+
+    # ----- the policy contract -----
+
+    def reset(self) -> None:
+        """Forget the image history and the queued actions (call at every episode start)."""
+        self._history = FrameHistory(self.builder.config.history, self._encode)
+        self._queue: deque[np.ndarray] = deque()
+        self._batch: int | None = None
+
+    def seed(self, seed: int) -> None:
+        """Seed the sampler (only used when temperature > 0)."""
+        self._generator.manual_seed(int(seed))
+
+    @property
+    def chunk_size(self) -> int:
+        return self.builder.config.chunk
+
+    def select_action(self, observation: dict[str, Any]) -> np.ndarray:
+        """The next action (7,) (or (B, 7) for a batched observation), re-planning when the queue is empty."""
+        obs = self._observe(observation)
+        if not self._queue:
+            chunk = self._predict(obs)  # (B, K, A)
+            n = self.config.n_action_steps or self.chunk_size
+            self._queue.extend(chunk[:, i] for i in range(n))
+        action = self._queue.popleft()  # (B, A)
+        return action if obs.batched else action[0]
+
+    def predict_action_chunk(self, observation: dict[str, Any]) -> np.ndarray:
+        """A fresh chunk of raw actions (K, 7) (or (B, K, 7)); the observation counts as the next time step."""
+        obs = self._observe(observation)
+        chunk = self._predict(obs)
+        return chunk if obs.batched else chunk[0]
+
+    def tokenize(self, observation: dict[str, Any]) -> tuple[dec.PromptBatch, dec.Template]:
+        """Observe (as the next time step) and return the batched VLA prompts and their chunk template."""
+        obs = self._observe(observation)
+        return dec.vla_batch(self._prompts(obs), self.tok.vocab.special("pad"), self.device)
+
+    # ----- internals -----
+
+    def _encode(self, images: np.ndarray) -> np.ndarray:
+        """uint8 images (N, S, S, 3) at the tokenizer's size -> VQ codes (N, h, w) of the checkpoint's tokenizer."""
+        return self.tok.vq.encode(images).numpy()
+
+    def _observe(self, observation: dict[str, Any]) -> Observation:
+        """Validate the observation and push its frame into the history."""
+        state_dim = STATE_DIM if self.builder.config.use_state else None
+        obs = parse_observation(observation, self.builder.config.views, state_dim)
+        if self._batch is not None and obs.batch_size != self._batch:
+            raise ObservationError(f"observation batch size changed from {self._batch} to {obs.batch_size} without "
+                                   "reset()")
+        self._batch = obs.batch_size
+        self._history.push({v: self.tok.vq.resize(images) for v, images in obs.images.items()})  # (B, S, S, 3)
+        return obs
+
+    def _prompts(self, obs: Observation) -> list[VLAPrompt]:
+        """One VLAPrompt per environment."""
+        views = self.builder.config.views
+        stacked = self._history.stacked(views)  # view -> (B, M, h, w)
+        states = obs.state if obs.state is not None else [None] * obs.batch_size
+        return [self.builder.vla_prompt(obs.tasks[b], states[b], {v: stacked[v][b] for v in views})
+                for b in range(obs.batch_size)]
+
+    @torch.no_grad()
+    def _predict(self, obs: Observation) -> np.ndarray:
+        """Raw actions (B, K, A) for the current history."""
+        prompts, template = dec.vla_batch(self._prompts(obs), self.tok.vocab.special("pad"), self.device)
+        self.num_chunks_predicted += 1
+        if self.config.mode == "continuous":
+            hidden = self.model.hidden_states(prompts.ids, prompts.seg)  # (B, P, D)
+            norm = self.model.continuous_actions(hidden, prompts.seg).float().clamp(-1, 1)  # (B, K, A)
+            self.last_decode_passes = 1
+            return self.tok.state_action.unnormalize("action", norm.cpu().numpy())
+        ids = self.decode_action_ids(prompts, template)  # (B, K, A)
+        return self.builder.actions_from_ids(ids.cpu().numpy())[0]
+
+    def decode_action_ids(self, prompts: dec.PromptBatch, template: dec.Template,
+                          decoding: str | None = None) -> torch.Tensor:
+        """Discrete action ids (B, K, A) by `decoding` (default: the config's), counting passes."""
+        sampler = dec.action_sampler(self.tok.vocab, self.config.temperature, self.config.top_k, self._generator)
+        decoding = decoding or self.config.decoding
+        decoders = {"parallel": dec.decode_actions_parallel, "sequential": dec.decode_actions_sequential,
+                    "uncached": dec.decode_actions_uncached}
+        if decoding not in decoders:
+            raise ValueError(f"decoding must be one of {DECODINGS}, got {decoding!r}")
+        ids, self.last_decode_passes = decoders[decoding](self.model, prompts, template, sampler)
+        return ids
+
+
+def _register_loader() -> None:
+    """Importing rynn.policy registers the checkpoint loader with the harness (rynn.eval.policies looks here)."""
+    from rynn.eval import checkpoint_policy  # noqa: F401
+
+
+_register_loader()
