@@ -62,14 +62,20 @@ def _eval_section(title: str, folder: Path) -> list[str]:
 
 
 def _imagine_section(folder: Path, out: Path) -> list[str]:
-    metrics = json.loads((folder / "metrics.json").read_text())
-    strip = folder / "strip.png"
-    lines = ["## World-model imagination", "", f"![imagination strip]({_rel(strip, out)})", ""]
-    lines += ["| horizon | imagined PSNR | imagined SSIM | copy-last PSNR | copy-last SSIM | VQ ceiling PSNR |",
-              "| ---: | ---: | ---: | ---: | ---: | ---: |"]
-    for row in metrics["per_horizon"]:
-        lines.append(f"| {row['horizon']} | {row['imagined']['psnr']:.2f} | {row['imagined']['ssim']:.3f} | "
-                     f"{row['copy_last']['psnr']:.2f} | {row['copy_last']['ssim']:.3f} | {row['vq_ceiling']['psnr']:.2f} |")
+    """The strip and a per-horizon PSNR/SSIM table (mean over views) from rynn-imagine's metrics.json."""
+    m = json.loads((folder / "metrics.json").read_text())
+    lines = ["## World-model imagination", "", f"Task: {m['task']} (views {', '.join(m['views'])}, "
+             f"{m['image_size']} px, temperature {m['temperature']}).", "",
+             f"![imagination strip]({_rel(folder / 'strip.png', out)})", "",
+             "| horizon | imagined PSNR | imagined SSIM | copy-last PSNR | copy-last SSIM | VQ ceiling PSNR | VQ ceiling SSIM |",
+             "| ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for i, h in enumerate(m["horizons"]):
+        cells = [f"{m[k]['mean'][q][i]:.3f}" if q == "ssim" else f"{m[k]['mean'][q][i]:.2f}"
+                 for k in ("imagined", "copy_last_frame", "vq_recon") for q in ("psnr", "ssim")]
+        lines.append(f"| {h} | " + " | ".join(cells) + " |")
+    beat = m["summary"].get("horizons_beating_copy_last_frame_psnr")
+    if beat is not None:
+        lines += ["", f"Horizons where imagination beats copy-the-last-frame in PSNR: {beat} of {len(m['horizons'])}."]
     return lines + [""]
 
 
