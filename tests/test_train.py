@@ -33,15 +33,6 @@ from rynn.train import NonFiniteLossError, Recipe, StepBatches, load_recipe
 REPO = Path(__file__).resolve().parents[1]
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """Tiny models run fastest on one thread; on a shared 2-core machine two threads mostly wait for each other."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
-
 @pytest.fixture(scope="module")
 def data_dir(tmp_path_factory) -> Path:
     """A 6-episode synthetic LeRobotDataset and a tiny (untrained) tokenizer set for it."""

@@ -1,22 +1,12 @@
-"""Fixtures of the model tests: one torch thread, a small Vocabulary and a tiny model config."""
+"""Fixtures of the model tests: a small Vocabulary and a tiny model config (tests/conftest.py sets one thread)."""
 
 from __future__ import annotations
 
 import pytest
-import torch
 from synthetic_batches import A, K
 
 from rynn.model.config import BackboneConfig, ContinuousHeadConfig, RynnConfig
 from rynn.tokenizers.vocab import Vocabulary
-
-
-@pytest.fixture(autouse=True)
-def one_thread():
-    """Tiny models run fastest on one thread; on a shared 2-core machine two threads mostly wait for each other."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
 
 
 @pytest.fixture
