@@ -5,11 +5,11 @@ Finished stages are skipped on a re-run (their fingerprints match); an interrupt
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from pathlib import Path
 
+from rynn.cli._startup import start
 from rynn.config import ConfigError
 
 
@@ -23,8 +23,7 @@ def _report(pipeline, args: dict, stages: dict) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the rynn-demo console script."""
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    start(log=False)
     argv = sys.argv[1:] if argv is None else argv
     if not argv or argv[0] in ("-h", "--help"):
         print(__doc__.strip())

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import argparse
-import logging
-import os
 import signal
 import sys
 from collections.abc import Sequence
 from typing import Any
 
 import yaml
+
+from rynn.cli._startup import start
 
 
 def parse_tasks(text: str) -> tuple[int, ...]:
@@ -58,10 +58,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the rynn-eval console script."""
-    os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco
+    start()  # before anything imports mujoco
     args = build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    logging.getLogger("rynn").setLevel(logging.INFO)  # ours at INFO, third parties' (OpenGL, datasets) quieter
     from rynn.eval.evaluate import EvalConfig, evaluate
 
     signal.signal(signal.SIGTERM, sigterm_to_interrupt)  # stop the workers cleanly, as on Ctrl-C

@@ -7,10 +7,11 @@ horizon for the imagined frames, the VQ reconstruction ceiling and the copy-the-
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+
+from rynn.cli._startup import start
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -32,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the rynn-imagine console script."""
-    os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco
+    start(log=False)  # before anything imports mujoco
     args = build_parser().parse_args(argv)
     if args.horizon < 1:
         print(f"rynn-imagine: error: expected --horizon >= 1, got {args.horizon}", file=sys.stderr)

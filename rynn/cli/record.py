@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import logging
 import os
 import signal
 import sys
 from collections.abc import Sequence
 
+from rynn.cli._startup import start
 from rynn.cli.eval import parse_tasks, sigterm_to_interrupt
 
 
@@ -34,10 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the rynn-record console script."""
-    os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco
+    start()  # before anything imports mujoco
     args = build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    logging.getLogger("rynn").setLevel(logging.INFO)  # ours at INFO, third parties' (OpenGL, datasets) quieter
     # One `datasets` bar per episode write would drown ours; lerobot re-enables them unless this is set at import.
     os.environ.setdefault("HF_DATASETS_DISABLE_PROGRESS_BARS", "1")
     from rynn.data.record import RecordConfig, record
