@@ -41,18 +41,19 @@ def compute_dtype(model: RynnModel, device: torch.device) -> torch.dtype:
 
 def query_mask(
     q_pos: torch.Tensor, q_seg: torch.Tensor, q_index: torch.Tensor,
-    k_pos: torch.Tensor, k_seg: torch.Tensor, dtype: torch.dtype,
+    k_pos: torch.Tensor, k_seg: torch.Tensor, dtype: torch.dtype, action_attention: bool = True,
 ) -> torch.Tensor:
     """Float additive mask (B, 1, q, L) of q new queries against L keys (cached ones first, then the new ones).
 
     q_pos/q_seg/q_index (B, q): positions, segment ids and cache indices of the queries; k_pos/k_seg (B, L): the keys'.
     Same rules as the training mask: causal in position, action step j blind to steps < j, pad keys blocked, and a
-    pad query attends only to itself.
+    pad query attends only to itself. `action_attention=False` drops the action rule (the mask ablation).
     """
     qp, qs, qi = q_pos[:, :, None], q_seg[:, :, None], q_index[:, :, None]  # (B, q, 1)
     kp, ks = k_pos[:, None, :], k_seg[:, None, :]  # (B, 1, L)
-    earlier_step = (qs >= SEG_ACTION) & (ks >= SEG_ACTION) & (ks < qs)  # (B, q, L)
-    allowed = (kp <= qp) & (ks != SEG_PAD) & ~earlier_step  # (B, q, L)
+    allowed = (kp <= qp) & (ks != SEG_PAD)  # (B, q, L)
+    if action_attention:
+        allowed = allowed & ~((qs >= SEG_ACTION) & (ks >= SEG_ACTION) & (ks < qs))  # action step j blind to < j
     k_index = torch.arange(k_pos.shape[1], device=k_pos.device)[None, None, :]  # (1, 1, L)
     allowed = torch.where(qs == SEG_PAD, k_index == qi, allowed)  # (B, q, L)
     mask = torch.zeros(allowed.shape, dtype=dtype, device=allowed.device)
@@ -85,7 +86,8 @@ class CachedDecoder:
         q_index = (self.length + torch.arange(q, device=self.device)).expand(b, q)  # (B, q)
         self.k_pos = torch.cat([self.k_pos, pos], dim=1)  # (B, L + q)
         self.k_seg = torch.cat([self.k_seg, seg], dim=1)  # (B, L + q)
-        mask = query_mask(pos, seg, q_index, self.k_pos, self.k_seg, compute_dtype(self.model, self.device))
+        mask = query_mask(pos, seg, q_index, self.k_pos, self.k_seg, compute_dtype(self.model, self.device),
+                          self.model.config.action_attention)
         out = self.decoder(
             input_ids=ids, attention_mask=mask, position_ids=pos, use_cache=True, **{self._cache_kw: self.cache}
         )
@@ -218,6 +220,9 @@ def decode_actions_parallel(
     Pass 0 feeds the prompt and every step's `boa`; pass d feeds dimension d of every step. The cache holds the
     steps interleaved, which the position- and segment-based mask makes equivalent to the training layout.
     """
+    if not model.config.action_attention:
+        raise ValueError("parallel decoding needs the action-attention mask, but this model was trained without it "
+                         "(config.action_attention is False): use decoding='sequential'")
     b, t = prompts.ids.shape[0], template.ids.shape[0]
     device = prompts.ids.device
     slots = torch.nonzero(template.fill).flatten()  # (K*A,)

@@ -29,7 +29,7 @@ from rynn.observation import Observation, ObservationError, parse_observation
 from rynn.tokenizers import TokenizerSet
 
 MODES = ("continuous", "discrete")
-DECODINGS = ("parallel", "sequential", "uncached")
+DECODINGS = ("auto", "parallel", "sequential", "uncached")
 
 
 @dataclass
@@ -40,12 +40,13 @@ class PolicyConfig:
     n_action_steps: actions executed from each chunk before re-planning; None executes the whole chunk open loop.
     decoding: discrete decoding, `parallel` (A passes per chunk, KV cache), `sequential` (K * A one-token passes with
         the KV cache) or `uncached` (K * A full-sequence forwards, the reference); the last two are for comparison.
+        `auto` is parallel for a model trained with the action-attention mask and sequential for one without.
     temperature / top_k: discrete sampling inside the action bins (temperature 0 is greedy).
     """
 
     mode: str = "continuous"
     n_action_steps: int | None = None
-    decoding: str = "parallel"
+    decoding: str = "auto"
     temperature: float = 0.0
     top_k: int | None = None
 
@@ -217,6 +218,8 @@ class RynnPolicy:
         """Discrete action ids (B, K, A) by `decoding` (default: the config's), counting passes."""
         sampler = dec.action_sampler(self.tok.vocab, self.config.temperature, self.config.top_k, self._generator)
         decoding = decoding or self.config.decoding
+        if decoding == "auto":
+            decoding = "parallel" if self.model.config.action_attention else "sequential"
         decoders = {"parallel": dec.decode_actions_parallel, "sequential": dec.decode_actions_sequential,
                     "uncached": dec.decode_actions_uncached}
         if decoding not in decoders:

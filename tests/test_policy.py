@@ -59,6 +59,23 @@ def test_parallel_equals_sequential_and_uncached_greedy(discrete):
     assert n_par == a and n_seq == k * a and n_ref == 3 * k * a
 
 
+@torch.no_grad()
+def test_without_the_action_mask_decoding_is_sequential(checkpoint):
+    """The mask ablation: parallel decoding is refused, sequential equals the uncached reference, auto picks it."""
+    policy = RynnPolicy.from_pretrained(checkpoint, mode="discrete", device="cpu")
+    policy.model.config.action_attention = False
+    obs, _ = batch_obs(2)
+    prompts, template = prompts_of(policy, obs)
+    sampler = dec.action_sampler(policy.tok.vocab)
+    with pytest.raises(ValueError, match="parallel decoding needs the action-attention mask"):
+        dec.decode_actions_parallel(policy.model, prompts, template, sampler)
+    seq, _ = dec.decode_actions_sequential(policy.model, prompts, template, sampler)
+    ref, _ = dec.decode_actions_uncached(policy.model, prompts, template, sampler)
+    assert torch.equal(seq, ref)
+    assert torch.equal(policy.decode_action_ids(prompts, template), seq)  # decoding="auto"
+    assert policy.last_decode_passes == SPEC.chunk_size * 7
+
+
 @pytest.fixture(scope="module")
 def chameleon(tmp_path_factory) -> RynnPolicy:
     """A Chameleon backbone under eager attention (float masks must be honoured there too)."""
@@ -106,16 +123,18 @@ def random_layouts(seed: int, batch: int = 3) -> torch.Tensor:
     return torch.tensor([r + [SEG_PAD] * (t - len(r)) for r in rows])
 
 
+@pytest.mark.parametrize("action_attention", [True, False])
 @pytest.mark.parametrize("seed", range(10))
-def test_query_mask_equals_training_mask_in_sequence_order(seed):
+def test_query_mask_equals_training_mask_in_sequence_order(seed, action_attention):
     seg = random_layouts(seed)
     pos = torch.arange(seg.shape[1]).expand_as(seg)
-    got = dec.query_mask(pos, seg, pos, pos, seg, torch.float32)
-    assert torch.equal(got, build_attention_mask(seg, torch.float32))
+    full = build_attention_mask(seg, torch.float32, action_attention)
+    got = dec.query_mask(pos, seg, pos, pos, seg, torch.float32, action_attention)
+    assert torch.equal(got, full)
     # The last rows alone, against every key (what a cached pass over the last tokens sees).
     tail = slice(seg.shape[1] - 3, None)
-    rows = dec.query_mask(pos[:, tail], seg[:, tail], pos[:, tail], pos, seg, torch.float32)
-    assert torch.equal(rows, build_attention_mask(seg, torch.float32)[:, :, tail])
+    rows = dec.query_mask(pos[:, tail], seg[:, tail], pos[:, tail], pos, seg, torch.float32, action_attention)
+    assert torch.equal(rows, full[:, :, tail])
 
 
 def test_sampling_stays_inside_the_range_and_is_seeded():

@@ -103,6 +103,8 @@ class RynnConfig:
 
     vocab_size is taken from the Vocabulary (0 in a recipe means "fill in from the tokenizer set").
     chunk_size (K), history (M) and views also fix the sample layout the data pipeline builds.
+    action_attention: RynnVLA-002's action-attention rule (action step j blind to steps < j of its chunk); False is
+    the paper's ablation (plain causal attention), which also rules out parallel discrete decoding.
     """
 
     vocab_size: int = 0
@@ -110,6 +112,7 @@ class RynnConfig:
     action_dim: int = ACTION_DIM
     history: int = 2
     views: tuple[str, ...] = VIEWS
+    action_attention: bool = True
     backbone: BackboneConfig = field(default_factory=BackboneConfig)
     head: ContinuousHeadConfig = field(default_factory=ContinuousHeadConfig)
     loss: LossConfig = field(default_factory=LossConfig)

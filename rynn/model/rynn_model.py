@@ -49,7 +49,8 @@ class RynnModel(nn.Module):
 
     def attention_mask(self, segment_ids: torch.Tensor) -> torch.Tensor:
         """The float additive action-attention mask (B, 1, T, T) in the dtype attention will compute in."""
-        return build_attention_mask(segment_ids, self._compute_dtype(segment_ids.device))
+        return build_attention_mask(segment_ids, self._compute_dtype(segment_ids.device),
+                                    self.config.action_attention)
 
     def hidden_states(self, input_ids: torch.Tensor, segment_ids: torch.Tensor) -> torch.Tensor:
         """Last-layer hidden states (B, T, D) of the backbone under the action-attention mask."""

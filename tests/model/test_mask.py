@@ -10,7 +10,7 @@ from rynn.constants import SEG_ACTION, SEG_PAD, SEG_PROMPT, SEG_TARGET
 from rynn.model.mask import build_allowed, build_attention_mask
 
 
-def reference_allowed(segment_ids: torch.Tensor) -> torch.Tensor:
+def reference_allowed(segment_ids: torch.Tensor, action_attention: bool = True) -> torch.Tensor:
     """The rules of DESIGN.md written token by token (slow, obviously right)."""
     b, t = segment_ids.shape
     out = torch.zeros(b, t, t, dtype=torch.bool)
@@ -23,7 +23,7 @@ def reference_allowed(segment_ids: torch.Tensor) -> torch.Tensor:
             for k in range(q + 1):
                 if seg[k] == SEG_PAD:
                     continue
-                if seg[q] >= SEG_ACTION and seg[k] >= SEG_ACTION and seg[k] < seg[q]:
+                if action_attention and seg[q] >= SEG_ACTION and seg[k] >= SEG_ACTION and seg[k] < seg[q]:
                     continue
                 out[n, q, k] = True
     return out
@@ -58,6 +58,19 @@ def test_vectorised_mask_equals_the_loop_reference_on_arbitrary_segments(rows):
     t = max(len(r) for r in rows)
     seg = torch.tensor([r + [SEG_PAD] * (t - len(r)) for r in rows])
     assert torch.equal(build_allowed(seg), reference_allowed(seg))
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_mask_without_the_action_rule_equals_its_reference(seed):
+    seg = random_batch(seed)
+    assert torch.equal(build_allowed(seg, action_attention=False), reference_allowed(seg, action_attention=False))
+
+
+def test_without_the_action_rule_a_step_sees_the_earlier_steps():
+    P, A = SEG_PROMPT, SEG_ACTION
+    seg = torch.tensor([[P, P, A, A + 1, A + 2]])
+    assert not build_allowed(seg)[0, 4, 2:4].any()
+    assert build_allowed(seg, action_attention=False)[0, 4].all()  # plain causal: step 2 sees steps 0 and 1
 
 
 def test_float_mask_values_shape_and_dtype():
