@@ -40,7 +40,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--policy", required=True, help="expert | random | noop | a checkpoint folder")
     p.add_argument("--suite", default="spatial", help="spatial | object | goal | long | all")
     p.add_argument("--tasks", type=parse_tasks, default=None, help="comma-separated task ids (default: all)")
-    p.add_argument("--episodes", type=int, default=50, help="episodes per task; episode i uses init state i")
+    p.add_argument("--episodes", type=int, default=50,
+                   help="episodes per task; episode i uses init state FIRST_INIT_STATE + i")
+    p.add_argument("--first-init-state", type=int, default=0,
+                   help="init state of each task's first episode (e.g. past those a dataset was recorded from)")
     p.add_argument("--seed", type=int, default=7)
     p.add_argument("--workers", type=int, default=1, help="spawned worker processes")
     p.add_argument("--video", type=int, default=0, help="film the first N episodes of every task (mp4)")
@@ -69,6 +72,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         config = EvalConfig(
             policy=args.policy, out=args.out, suite=args.suite, tasks=args.tasks, episodes=args.episodes,
+            first_init_state=args.first_init_state,
             seed=args.seed, workers=args.workers, video=args.video, image_size=args.image_size,
             policy_options=options, render=args.render,
         )

@@ -26,6 +26,7 @@ class EvalConfig:
     suite: str = "spatial"
     tasks: tuple[int, ...] | None = None
     episodes: int = 50
+    first_init_state: int = 0  # episode i of a task starts from init state first_init_state + i
     seed: int = 7
     workers: int = 1
     video: int = 0
@@ -42,6 +43,8 @@ class EvalConfig:
             raise ValueError(f"videos need rendering: got render=False with video={self.video}")
         if self.video < 0:
             raise ValueError(f"expected video >= 0 (episodes filmed per task), got {self.video}")
+        if self.first_init_state < 0:
+            raise ValueError(f"expected first_init_state >= 0, got {self.first_init_state}")
         if self.tasks is not None:
             self.tasks = tuple(int(t) for t in self.tasks)
 
@@ -89,23 +92,28 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", text)
 
 
-def plan_episodes(plan: dict[str, list[int]], episodes: int, video: int, out: Path) -> list[EpisodeSpec]:
-    """Episode i of every task starts from init state i; the first `video` episodes per task are filmed."""
+def plan_episodes(plan: dict[str, list[int]], episodes: int, video: int, out: Path,
+                  first_init_state: int = 0) -> list[EpisodeSpec]:
+    """Episode i of every task starts from init state first + i; the first `video` episodes per task are filmed."""
     specs = []
     for suite, tasks in plan.items():
         for task in tasks:
             for i in range(episodes):
-                path = out / VIDEOS_DIR / f"{_slug(suite)}_task{task:02d}_init{i:02d}.mp4" if i < video else None
-                specs.append(EpisodeSpec(suite, task, i, None if path is None else str(path)))
+                init = first_init_state + i
+                path = out / VIDEOS_DIR / f"{_slug(suite)}_task{task:02d}_init{init:02d}.mp4" if i < video else None
+                specs.append(EpisodeSpec(suite, task, init, None if path is None else str(path)))
     return specs
 
 
-def check_episodes(episodes: int) -> None:
+def check_episodes(episodes: int, first_init_state: int = 0) -> None:
     """Every episode needs its own fixed init state."""
     from rynn.sim import NUM_INIT_STATES
 
-    if episodes > NUM_INIT_STATES:
+    if first_init_state == 0 and episodes > NUM_INIT_STATES:
         raise ValueError(f"expected --episodes <= {NUM_INIT_STATES} (one per fixed init state), got {episodes}")
+    if first_init_state + episodes > NUM_INIT_STATES:
+        raise ValueError(f"expected --first-init-state + --episodes <= {NUM_INIT_STATES} (one per fixed init state), "
+                         f"got {first_init_state} + {episodes}")
 
 
 def evaluate(
@@ -115,11 +123,11 @@ def evaluate(
     progress: bool = True,
 ) -> dict[str, Any]:
     """Run the evaluation described by `config`, write its reports, print the table; return the summary."""
-    check_episodes(config.episodes)
+    check_episodes(config.episodes, config.first_init_state)
     plan = resolve_suites(config.suite, config.tasks)
     policy_factory = policy_factory or resolve_policy(config.policy, config.policy_options)
     env_factory = env_factory or SimEnvFactory(config.image_size, render=config.needs_images)
-    specs = plan_episodes(plan, config.episodes, config.video, config.out)
+    specs = plan_episodes(plan, config.episodes, config.video, config.out, config.first_init_state)
     results = run_episodes(specs, policy_factory, env_factory, config.seed, config.workers, progress)
     summary = summarize(results, task_names(plan))
     write_reports(config.out, results, summary, config.to_json())

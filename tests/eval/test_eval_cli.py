@@ -6,7 +6,7 @@ import imageio.v2 as imageio
 import pytest
 
 from rynn.cli.eval import main
-from rynn.eval.evaluate import plan_episodes, resolve_suites
+from rynn.eval.evaluate import check_episodes, plan_episodes, resolve_suites
 
 
 def test_expert_eval_writes_reports_and_video(tmp_path, capsys):
@@ -90,6 +90,14 @@ def test_plan_covers_every_suite_and_films_the_first_episodes(tmp_path):
     assert [(s.suite, s.task, s.init_state) for s in specs] == [("goal", 3, 0), ("goal", 3, 1), ("goal", 3, 2)]
     assert [s.video_path is not None for s in specs] == [True, True, False]
     assert specs[1].video_path.endswith("videos/goal_task03_init01.mp4")
+
+
+def test_plan_can_start_past_the_recorded_init_states(tmp_path):
+    specs = plan_episodes({"spatial": [0]}, episodes=2, video=1, out=tmp_path, first_init_state=40)
+    assert [s.init_state for s in specs] == [40, 41]
+    assert specs[0].video_path.endswith("videos/spatial_task00_init40.mp4")
+    with pytest.raises(ValueError, match=r"--first-init-state \+ --episodes <= 50.*got 45 \+ 10"):
+        check_episodes(10, first_init_state=45)
 
 
 @pytest.mark.slow
