@@ -1,6 +1,8 @@
-"""`rynn-demo RECIPE [vars.key=value ...]`: run a pipeline recipe (recipes/demo.yaml) stage by stage.
+"""`rynn-pipeline RECIPE [key=value | vars.key=value ...]`: run a pipeline recipe stage by stage.
 
-Finished stages are skipped on a re-run (their fingerprints match); an interrupted stage resumes.
+`rynn-demo` is the same command (`make demo` runs `rynn-demo recipes/demo.yaml`); recipes/results.yaml makes the
+tables of docs/RESULTS.md. Finished stages are skipped on a re-run (their fingerprints match); an interrupted stage
+resumes.
 """
 
 from __future__ import annotations
@@ -21,6 +23,12 @@ def _report(pipeline, args: dict, stages: dict) -> None:
                  pipeline.fill(pipeline.title))
 
 
+def _results(pipeline, args: dict, stages: dict) -> None:
+    from rynn.pipeline.results import write_results
+
+    write_results(args.get("out", pipeline.out), pipeline.fill(pipeline.title))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the rynn-demo console script."""
     start(log=False)
@@ -37,15 +45,15 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     t0 = time.perf_counter()
     try:
-        Runner(pipeline, {"report": _report}).run()
+        Runner(pipeline, {"report": _report, "results": _results}).run()
     except KeyboardInterrupt:
         print("rynn-demo: interrupted; run the same command again to continue where it stopped", file=sys.stderr)
         return 130
     except (RuntimeError, ConfigError) as e:
         print(f"rynn-demo: error: {e}", file=sys.stderr)
         return 1
-    print(f"rynn-demo: all stages done in {time.perf_counter() - t0:.0f} s; report: "
-          f"{Path(pipeline.out) / 'report.md'}")
+    written = [p for p in (Path(pipeline.out) / n for n in ("report.md", "results.md")) if p.is_file()]
+    print(f"rynn-demo: all stages done in {time.perf_counter() - t0:.0f} s; see {', '.join(map(str, written))}")
     return 0
 
 

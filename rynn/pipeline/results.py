@@ -1,0 +1,124 @@
+"""The learning-results tables (docs/RESULTS.md): suite success with Wilson intervals, held-out losses, and
+world-model PSNR/SSIM against copy-last-frame and the VQ ceiling, gathered from the folders the stages wrote.
+
+Layout it reads, under the results folder `out` (recipes/results.yaml writes exactly this):
+- `out/<run>/tensorboard`: one training run per folder (held-out losses, last logged value of `eval/loss/*`);
+- `out/eval/<name>/results.json`: one `rynn-eval` run per folder (baselines and checkpoints alike);
+- `out/imagine/<run>/<episode>/metrics.json`: `rynn-imagine` runs, averaged per run over its episodes.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rynn.eval.metrics import wilson_interval
+from rynn.pipeline.report import read_scalars
+
+RESULTS_MD = "results.md"
+HELD_OUT_TERMS = ("action_ce", "l1", "image_ce")
+HORIZONS = (1, 5, 10)
+
+
+def eval_row(folder: Path) -> dict[str, Any]:
+    """Pooled success of one rynn-eval folder: successes over all its episodes, with a 95% Wilson interval."""
+    path = folder / "results.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"expected {path} (written by rynn-eval)")
+    data = json.loads(path.read_text())
+    cfg, episodes = data["config"], data["episodes"]
+    n, k = len(episodes), sum(bool(e["success"]) for e in episodes)
+    low, high = wilson_interval(k, n)
+    inits = sorted({int(e["init_state"]) for e in episodes})
+    options = cfg.get("policy_options", {})
+    return {"name": folder.name, "policy": Path(cfg["policy"]).parts[-3] if "/" in cfg["policy"] else cfg["policy"],
+            "mode": options.get("mode", "-"), "suite": cfg["suite"], "episodes": n, "successes": k,
+            "rate": k / n if n else 0.0, "ci95": (low, high),
+            "init_states": f"{inits[0]}-{inits[-1]}" if inits else "-"}
+
+
+def held_out_row(run_dir: Path) -> dict[str, Any]:
+    """The last held-out value of every loss term and the last training step of one run."""
+    scalars = read_scalars(run_dir)
+    if not scalars:
+        raise FileNotFoundError(f"no TensorBoard scalars under {run_dir}")
+    row: dict[str, Any] = {"name": run_dir.name}
+    for term in HELD_OUT_TERMS:
+        pts = scalars.get(f"eval/loss/{term}")
+        row[term] = pts[-1][1] if pts else None
+    row["step"] = max(s for pts in scalars.values() for s, _ in pts)
+    return row
+
+
+def imagine_row(run: str, folders: Sequence[Path], horizons: Sequence[int] = HORIZONS) -> dict[str, Any]:
+    """Mean over episodes (and views) of PSNR/SSIM per horizon for imagined frames, copy-last and VQ ceiling."""
+    metrics = [json.loads((f / "metrics.json").read_text()) for f in folders]
+    row: dict[str, Any] = {"name": run, "episodes": len(metrics)}
+    for key in ("imagined", "copy_last_frame", "vq_recon"):
+        for q in ("psnr", "ssim"):
+            per_h = []
+            for h in horizons:
+                vals = [m[key]["mean"][q][m["horizons"].index(h)] for m in metrics if h in m["horizons"]]
+                per_h.append(float(np.mean(vals)) if vals else None)
+            row[f"{key}/{q}"] = per_h
+    return row
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.1f}"
+
+
+def _num(x: float | None, digits: int = 3) -> str:
+    return "-" if x is None else f"{x:.{digits}f}"
+
+
+def collect(out: Path) -> dict[str, list[dict[str, Any]]]:
+    """Every eval, training run and imagination set found under `out`."""
+    evals = [eval_row(d) for d in sorted((out / "eval").glob("*")) if (d / "results.json").is_file()]
+    runs = [held_out_row(d) for d in sorted(out.glob("*")) if (d / "tensorboard").is_dir()]
+    imagine = []
+    for d in sorted((out / "imagine").glob("*")):
+        eps = sorted(e for e in d.glob("*") if (e / "metrics.json").is_file())
+        if eps:
+            imagine.append(imagine_row(d.name, eps))
+    return {"evals": evals, "runs": runs, "imagine": imagine}
+
+
+def markdown(tables: dict[str, list[dict[str, Any]]], horizons: Sequence[int] = HORIZONS) -> str:
+    """The three tables as Markdown."""
+    lines = ["## Success in the suite", "",
+             "| eval | policy | head | init states | success % | 95% CI | episodes |",
+             "| --- | --- | --- | --- | ---: | --- | ---: |"]
+    for r in tables["evals"]:
+        lo, hi = r["ci95"]
+        lines.append(f"| {r['name']} | {r['policy']} | {r['mode']} | {r['init_states']} | {_pct(r['rate'])} | "
+                     f"[{_pct(lo)}, {_pct(hi)}] | {r['episodes']} |")
+    lines += ["", "## Held-out losses (last evaluation of each run)", "",
+              "| run | steps | " + " | ".join(HELD_OUT_TERMS) + " |", "| --- | ---: |" + " ---: |" * len(HELD_OUT_TERMS)]
+    for r in tables["runs"]:
+        lines.append(f"| {r['name']} | {r['step']} | " + " | ".join(_num(r[t]) for t in HELD_OUT_TERMS) + " |")
+    lines += ["", "## World-model imagination (mean over episodes and views)", "",
+              "| run | horizon | imagined PSNR | copy-last PSNR | VQ ceiling PSNR | imagined SSIM | copy-last SSIM | "
+              "VQ ceiling SSIM | episodes |", "| --- | ---: |" + " ---: |" * 7]
+    for r in tables["imagine"]:
+        for i, h in enumerate(horizons):
+            cells = [_num(r[f"{k}/psnr"][i], 2) for k in ("imagined", "copy_last_frame", "vq_recon")]
+            cells += [_num(r[f"{k}/ssim"][i]) for k in ("imagined", "copy_last_frame", "vq_recon")]
+            lines.append(f"| {r['name']} | {h} | " + " | ".join(cells) + f" | {r['episodes']} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_results(out: str | Path, title: str = "rynn learning results") -> Path:
+    """Gather the tables under `out` and write out/results.md (and out/results.json)."""
+    out = Path(out)
+    tables = collect(out)
+    if not any(tables.values()):
+        raise FileNotFoundError(f"nothing to tabulate under {out}: no eval/, run or imagine/ folders")
+    (out / "results.json").write_text(json.dumps(tables, indent=2))
+    path = out / RESULTS_MD
+    path.write_text(f"# {title}\n\n" + markdown(tables))
+    return path

@@ -1,0 +1,84 @@
+"""The learning-results tables: pooled success with Wilson intervals, held-out losses, imagination means."""
+
+import json
+
+import pytest
+
+from rynn.eval.metrics import wilson_interval
+from rynn.pipeline.results import collect, markdown, write_results
+from rynn.pipeline.stages import load_pipeline
+
+
+def write_eval(folder, policy, mode, successes, init0=40):
+    folder.mkdir(parents=True)
+    episodes = [{"suite": "spatial", "task": t, "init_state": init0 + i, "success": bool(s)}
+                for t, row in enumerate(successes) for i, s in enumerate(row)]
+    config = {"policy": policy, "suite": "spatial", "policy_options": {"mode": mode} if mode else {}}
+    (folder / "results.json").write_text(json.dumps({"config": config, "summary": {}, "episodes": episodes}))
+
+
+def write_imagine(folder, imagined, copy_last, ceiling):
+    folder.mkdir(parents=True)
+    horizons = list(range(1, len(imagined) + 1))
+    block = lambda v: {"mean": {"psnr": v, "ssim": [x / 100 for x in v]}}  # noqa: E731
+    (folder / "metrics.json").write_text(json.dumps({
+        "horizons": horizons, "imagined": block(imagined), "copy_last_frame": block(copy_last),
+        "vq_recon": block(ceiling)}))
+
+
+def write_run(folder, values):
+    from torch.utils.tensorboard import SummaryWriter
+
+    with SummaryWriter(str(folder / "tensorboard")) as w:
+        for step, v in values:
+            for term in ("action_ce", "l1", "image_ce"):
+                w.add_scalar(f"eval/loss/{term}", v, step)
+
+
+def test_tables_pool_episodes_average_imagination_and_take_last_losses(tmp_path):
+    write_eval(tmp_path / "eval" / "main_continuous_heldout", "runs/results/main/checkpoints/last", "continuous",
+               [[1, 0, 1], [0, 0, 0]])
+    write_eval(tmp_path / "eval" / "expert", "expert", None, [[1, 1, 1], [1, 1, 1]])
+    write_imagine(tmp_path / "imagine" / "main" / "a", [30.0] * 10, [20.0] * 10, [35.0] * 10)
+    write_imagine(tmp_path / "imagine" / "main" / "b", [20.0] * 9 + [10.0], [20.0] * 10, [35.0] * 10)
+    write_run(tmp_path / "main", [(50, 3.0), (100, 2.0)])
+
+    tables = collect(tmp_path)
+    ev = {r["name"]: r for r in tables["evals"]}
+    main = ev["main_continuous_heldout"]
+    assert (main["policy"], main["mode"], main["successes"], main["episodes"]) == ("main", "continuous", 2, 6)
+    assert main["ci95"] == pytest.approx(wilson_interval(2, 6)) and main["init_states"] == "40-42"
+    assert ev["expert"]["rate"] == 1.0 and ev["expert"]["mode"] == "-"
+    (run,) = tables["runs"]
+    assert run["name"] == "main" and run["step"] == 100 and run["l1"] == pytest.approx(2.0)
+    (im,) = tables["imagine"]
+    assert im["episodes"] == 2
+    assert im["imagined/psnr"] == pytest.approx([25.0, 25.0, 20.0])  # horizons 1, 5, 10
+    assert im["copy_last_frame/ssim"] == pytest.approx([0.2, 0.2, 0.2])
+
+    md = markdown(tables)
+    assert "| main_continuous_heldout | main | continuous | 40-42 | 33.3 |" in md
+    assert "| main | 10 | 20.00 | 20.00 | 35.00 |" in md
+    path = write_results(tmp_path, "t")
+    assert path.read_text().startswith("# t\n") and json.loads((tmp_path / "results.json").read_text())["runs"]
+
+
+def test_nothing_to_tabulate_is_an_error(tmp_path):
+    with pytest.raises(FileNotFoundError, match="nothing to tabulate"):
+        write_results(tmp_path)
+
+
+def test_results_recipe_pairs_differ_in_one_switch():
+    """Every ablation run is the ablation baseline plus exactly one switch (two for wrist view + state)."""
+    p = load_pipeline("recipes/results.yaml")
+    runs = {s.name.removeprefix("train_"): [p.fill(a) for a in s.run] for s in p.stages if s.name.startswith("train_")}
+    base = runs["abl_base"]
+
+    def extra(name):
+        return [a for a in runs[name] if a not in base and not a.startswith("name=")]
+
+    assert extra("abl_no_mask") == ["model.action_attention=false"]
+    assert extra("abl_no_wm") == ["data.wm_ratio=0.0"]
+    assert extra("abl_wm_only") == ["data.wm_ratio=1.0"]
+    assert extra("abl_no_wrist_state") == ["model.views=[agentview]", "data.use_state=false"]
+    assert p.stages[-1].builtin == "results"
