@@ -20,7 +20,7 @@ from rynn.eval.metrics import wilson_interval
 from rynn.pipeline.report import read_scalars
 
 RESULTS_MD = "results.md"
-HELD_OUT_TERMS = ("action_ce", "l1", "image_ce")
+HELD_OUT_TERMS = ("action_ce", "action_l1", "image_ce")
 HORIZONS = (1, 5, 10)
 
 

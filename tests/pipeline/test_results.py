@@ -31,7 +31,7 @@ def write_run(folder, values):
 
     with SummaryWriter(str(folder / "tensorboard")) as w:
         for step, v in values:
-            for term in ("action_ce", "l1", "image_ce"):
+            for term in ("action_ce", "action_l1", "image_ce"):
                 w.add_scalar(f"eval/loss/{term}", v, step)
 
 
@@ -50,7 +50,7 @@ def test_tables_pool_episodes_average_imagination_and_take_last_losses(tmp_path)
     assert main["ci95"] == pytest.approx(wilson_interval(2, 6)) and main["init_states"] == "40-42"
     assert ev["expert"]["rate"] == 1.0 and ev["expert"]["mode"] == "-"
     (run,) = tables["runs"]
-    assert run["name"] == "main" and run["step"] == 100 and run["l1"] == pytest.approx(2.0)
+    assert run["name"] == "main" and run["step"] == 100 and run["action_l1"] == pytest.approx(2.0)
     (im,) = tables["imagine"]
     assert im["episodes"] == 2
     assert im["imagined/psnr"] == pytest.approx([25.0, 25.0, 20.0])  # horizons 1, 5, 10
