@@ -42,14 +42,16 @@ def eval_row(folder: Path) -> dict[str, Any]:
 
 
 def held_out_row(run_dir: Path) -> dict[str, Any]:
-    """The last held-out value of every loss term and the last training step of one run."""
+    """The last held-out value of every loss term and the last training step of one run.
+
+    A term that is exactly 0 had no tokens to score (e.g. action terms of a run without VLA samples): None."""
     scalars = read_scalars(run_dir)
     if not scalars:
         raise FileNotFoundError(f"no TensorBoard scalars under {run_dir}")
     row: dict[str, Any] = {"name": run_dir.name}
     for term in HELD_OUT_TERMS:
         pts = scalars.get(f"eval/loss/{term}")
-        row[term] = pts[-1][1] if pts else None
+        row[term] = pts[-1][1] if pts and pts[-1][1] != 0.0 else None
     row["step"] = max(s for pts in scalars.values() for s, _ in pts)
     return row
 

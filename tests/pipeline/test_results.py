@@ -26,13 +26,13 @@ def write_imagine(folder, imagined, copy_last, ceiling):
         "vq_recon": block(ceiling)}))
 
 
-def write_run(folder, values):
+def write_run(folder, values, terms=("action_ce", "action_l1", "image_ce")):
     from torch.utils.tensorboard import SummaryWriter
 
     with SummaryWriter(str(folder / "tensorboard")) as w:
         for step, v in values:
             for term in ("action_ce", "action_l1", "image_ce"):
-                w.add_scalar(f"eval/loss/{term}", v, step)
+                w.add_scalar(f"eval/loss/{term}", v if term in terms else 0.0, step)
 
 
 def test_tables_pool_episodes_average_imagination_and_take_last_losses(tmp_path):
@@ -42,6 +42,7 @@ def test_tables_pool_episodes_average_imagination_and_take_last_losses(tmp_path)
     write_imagine(tmp_path / "imagine" / "main" / "a", [30.0] * 10, [20.0] * 10, [35.0] * 10)
     write_imagine(tmp_path / "imagine" / "main" / "b", [20.0] * 9 + [10.0], [20.0] * 10, [35.0] * 10)
     write_run(tmp_path / "main", [(50, 3.0), (100, 2.0)])
+    write_run(tmp_path / "wm_only", [(100, 1.5)], terms=("image_ce",))
 
     tables = collect(tmp_path)
     ev = {r["name"]: r for r in tables["evals"]}
@@ -49,8 +50,9 @@ def test_tables_pool_episodes_average_imagination_and_take_last_losses(tmp_path)
     assert (main["policy"], main["mode"], main["successes"], main["episodes"]) == ("main", "continuous", 2, 6)
     assert main["ci95"] == pytest.approx(wilson_interval(2, 6)) and main["init_states"] == "40-42"
     assert ev["expert"]["rate"] == 1.0 and ev["expert"]["mode"] == "-"
-    (run,) = tables["runs"]
+    run, wm_only = tables["runs"]
     assert run["name"] == "main" and run["step"] == 100 and run["action_l1"] == pytest.approx(2.0)
+    assert wm_only["action_ce"] is None and wm_only["image_ce"] == pytest.approx(1.5)  # no VLA samples: no term
     (im,) = tables["imagine"]
     assert im["episodes"] == 2
     assert im["imagined/psnr"] == pytest.approx([25.0, 25.0, 20.0])  # horizons 1, 5, 10
