@@ -1,15 +1,16 @@
 # The learning results of docs/RESULTS.md: one long tiny-recipe run, the RynnVLA-002 ablations as pairs of shorter
 # runs that differ in one switch, suite success against the expert and random baselines, and world-model quality.
 #   rynn-pipeline recipes/results.yaml                                      (about 2.5 h on 2 CPU cores)
-#   rynn-pipeline recipes/results.yaml out=runs/results-small vars.main_steps=60 vars.ablation_steps=30 \
-#       vars.episodes_per_task=4 vars.heldout_episodes=2 vars.ablation_episodes=1 vars.first_heldout=4
-#                                                                           (a subset, about 25 min)
+#   rynn-pipeline recipes/results.yaml out=runs/results-small vars.tasks=0,1 vars.episodes_per_task=4 \
+#       vars.tokenizer_overrides=vq_train.steps=50 vars.main_steps=40 vars.ablation_steps=20 vars.first_heldout=4 \
+#       vars.heldout_episodes=2 vars.seen_episodes=1 vars.ablation_episodes=1       (a subset: every stage, minutes)
 # Evaluation: "seen" init states 0..9 were recorded for training (held-out split aside); "held-out" ones start at
 # `first_heldout`, past every recorded init state. Writes {out}/results.md with every table.
 title: "rynn learning results on the {suite} suite"
 out: runs/results
 vars:
   suite: spatial
+  tasks: "0,1,2,3,4,5,6,7,8,9"
   episodes_per_task: 40          # expert demos per task: init states 0..39
   image_size: 64
   workers: 2
@@ -17,7 +18,7 @@ vars:
   tokenizer_overrides: "vq_train.steps=1000"
   recipe: recipes/tiny-cpu.yaml
   accelerate_config: recipes/accelerate/cpu.yaml
-  main_steps: 2500
+  main_steps: 3200
   ablation_steps: 450
   first_heldout: 40              # first init state never recorded
   heldout_episodes: 10           # per task, for the main run and the baselines
@@ -27,7 +28,7 @@ vars:
   imagine_init_state: 45
 stages:
   - name: record
-    run: [rynn-record, --suite, "{suite}", --episodes-per-task, "{episodes_per_task}", --image-size, "{image_size}",
+    run: [rynn-record, --suite, "{suite}", --tasks, "{tasks}", --episodes-per-task, "{episodes_per_task}", --image-size, "{image_size}",
           --workers, "{workers}", --out, "{out}/data/{suite}"]
     resume: [--resume]
     outputs: ["{out}/data/{suite}"]
@@ -70,62 +71,62 @@ stages:
           "data.cache_dir={out}/cache", "train.steps={ablation_steps}", "data.wm_ratio=1.0"]
     outputs: ["{out}/abl_wm_only/checkpoints/last"]
   - name: eval_expert
-    run: [rynn-eval, --policy, expert, --suite, "{suite}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, expert, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/expert"]
     outputs: ["{out}/eval/expert/results.json"]
   - name: eval_random
-    run: [rynn-eval, --policy, random, --suite, "{suite}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, random, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/random"]
     outputs: ["{out}/eval/random/results.json"]
   - name: eval_main_continuous_heldout
-    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, continuous, --suite, "{suite}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, continuous, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/main_continuous_heldout"]
     outputs: ["{out}/eval/main_continuous_heldout/results.json"]
   - name: eval_main_continuous_seen
-    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, continuous, --suite, "{suite}", --episodes, "{seen_episodes}", --first-init-state, "0",
+    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, continuous, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{seen_episodes}", --first-init-state, "0",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/main_continuous_seen"]
     outputs: ["{out}/eval/main_continuous_seen/results.json"]
   - name: eval_main_discrete_heldout
-    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, discrete, --suite, "{suite}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, discrete, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/main_discrete_heldout"]
     outputs: ["{out}/eval/main_discrete_heldout/results.json"]
   - name: eval_main_discrete_seen
-    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, discrete, --suite, "{suite}", --episodes, "{seen_episodes}", --first-init-state, "0",
+    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, discrete, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{seen_episodes}", --first-init-state, "0",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/main_discrete_seen"]
     outputs: ["{out}/eval/main_discrete_seen/results.json"]
   - name: eval_abl_base_continuous
-    run: [rynn-eval, --policy, "{out}/abl_base/checkpoints/last", --mode, continuous, --suite, "{suite}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/abl_base/checkpoints/last", --mode, continuous, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/abl_base_continuous"]
     outputs: ["{out}/eval/abl_base_continuous/results.json"]
   - name: eval_abl_base_discrete
-    run: [rynn-eval, --policy, "{out}/abl_base/checkpoints/last", --mode, discrete, --suite, "{suite}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/abl_base/checkpoints/last", --mode, discrete, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/abl_base_discrete"]
     outputs: ["{out}/eval/abl_base_discrete/results.json"]
   - name: eval_abl_no_wm_continuous
-    run: [rynn-eval, --policy, "{out}/abl_no_wm/checkpoints/last", --mode, continuous, --suite, "{suite}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/abl_no_wm/checkpoints/last", --mode, continuous, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/abl_no_wm_continuous"]
     outputs: ["{out}/eval/abl_no_wm_continuous/results.json"]
   - name: eval_abl_no_wm_discrete
-    run: [rynn-eval, --policy, "{out}/abl_no_wm/checkpoints/last", --mode, discrete, --suite, "{suite}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/abl_no_wm/checkpoints/last", --mode, discrete, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/abl_no_wm_discrete"]
     outputs: ["{out}/eval/abl_no_wm_discrete/results.json"]
   - name: eval_abl_no_wrist_state_continuous
-    run: [rynn-eval, --policy, "{out}/abl_no_wrist_state/checkpoints/last", --mode, continuous, --suite, "{suite}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/abl_no_wrist_state/checkpoints/last", --mode, continuous, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/abl_no_wrist_state_continuous"]
     outputs: ["{out}/eval/abl_no_wrist_state_continuous/results.json"]
   - name: eval_abl_no_mask_discrete
-    run: [rynn-eval, --policy, "{out}/abl_no_mask/checkpoints/last", --mode, discrete, --suite, "{suite}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/abl_no_mask/checkpoints/last", --mode, discrete, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/abl_no_mask_discrete"]
     outputs: ["{out}/eval/abl_no_mask_discrete/results.json"]
