@@ -95,10 +95,11 @@ def summary_of(scored: dict[str, Any]) -> dict[str, Any]:
         return float(np.mean(vals)) if vals else None
 
     out = {row: {m: mean(v["mean"][m]) for m in ("psnr", "ssim")} for row, v in scored.items()}
-    im, base = scored["imagined"]["mean"]["psnr"], scored["copy_last_frame"]["mean"]["psnr"]
-    out["horizons_beating_copy_last_frame_psnr"] = sum(
-        1 for a, b in zip(im, base, strict=True) if a is not None and (b is None or a > b)
-    )
+    im = scored["imagined"]["mean"]["psnr"]
+    for base in ("copy_last_frame", "copy_last_frame_vq"):
+        out[f"horizons_beating_{base}_psnr"] = sum(
+            1 for a, b in zip(im, scored[base]["mean"]["psnr"], strict=True) if a is not None and (b is None or a > b)
+        )
     return out
 
 
@@ -164,14 +165,18 @@ def run_imagination(wm: WorldModel, episode: Episode, out: Path, temperature: fl
     first = np.stack([wm.tok.vq.resize(episode.first[v])[0] for v in views])  # (V, S, S, 3)
     imagined = wm.imagine(episode.first, episode.actions, temperature=temperature, top_k=top_k, seed=seed)
     recon = wm.decode(wm.encode({v: true[:, i] for i, v in enumerate(views)}))  # (H, V, S, S, 3)
+    first_recon = wm.decode(wm.encode({v: first[i][None] for i, v in enumerate(views)}))[0]  # (V, S, S, 3)
     copy_last = np.broadcast_to(first, true.shape)  # the last observed frame, held
+    # The same through the VQ: what a world model that predicts "nothing moves" would output, so imagined frames
+    # can be judged against it without the VQ's own loss counting against them.
+    copy_last_recon = np.broadcast_to(first_recon, true.shape)
     rows = {"true": true, "vq_recon": recon, "imagined": imagined}
-    scored = horizon_metrics(true, {"imagined": imagined, "vq_recon": recon, "copy_last_frame": copy_last}, views)
+    scored = horizon_metrics(true, {"imagined": imagined, "vq_recon": recon, "copy_last_frame": copy_last,
+                                    "copy_last_frame_vq": copy_last_recon}, views)
     metrics = {"horizon": len(episode.actions), "views": list(views), "image_size": wm.image_size,
                "task": episode.first[TASK], "temperature": temperature, "top_k": top_k, "seed": seed,
                "horizons": list(range(1, len(episode.actions) + 1)), "summary": summary_of(scored), **scored}
     (out / METRICS_JSON).write_text(json.dumps(metrics, indent=2) + "\n")
-    first_recon = wm.decode(wm.encode({v: first[i][None] for i, v in enumerate(views)}))[0]  # (V, S, S, 3)
     # At t = 0 the imagined line shows what the model is given: the VQ codes of the observed frame.
     write_strip(out / STRIP_PNG, {"true": first, "vq_recon": first_recon, "imagined": first_recon}, rows, views)
     write_comparison_video(out / VIDEO_MP4, rows, fps)

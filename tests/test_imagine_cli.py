@@ -21,13 +21,14 @@ def test_imagine_writes_strip_video_and_metrics(tiny_checkpoint, tmp_path):
     assert main(argv) == 0
     metrics = json.loads((out / METRICS_JSON).read_text())
     assert metrics["horizons"] == list(range(1, HORIZON + 1))
-    for row in ("imagined", "vq_recon", "copy_last_frame"):
+    for row in ("imagined", "vq_recon", "copy_last_frame", "copy_last_frame_vq"):
         for metric in ("psnr", "ssim"):
             assert len(metrics[row]["mean"][metric]) == HORIZON
             for view in metrics["views"]:
                 assert len(metrics[row]["per_view"][view][metric]) == HORIZON
     assert all(-1.0 <= s <= 1.0 for s in metrics["imagined"]["mean"]["ssim"])
     assert 0 <= metrics["summary"]["horizons_beating_copy_last_frame_psnr"] <= HORIZON
+    assert 0 <= metrics["summary"]["horizons_beating_copy_last_frame_vq_psnr"] <= HORIZON
     assert metrics["summary"]["vq_recon"]["psnr"] is not None
     strip = iio.imread(out / STRIP_PNG)
     assert strip.ndim == 3 and strip.shape[0] > 100 and strip.shape[1] > 100

@@ -22,6 +22,8 @@ from rynn.pipeline.report import read_scalars
 RESULTS_MD = "results.md"
 HELD_OUT_TERMS = ("action_ce", "action_l1", "image_ce")
 HORIZONS = (1, 5, 10)
+IMAGINE_ROWS = ("imagined", "copy_last_frame", "copy_last_frame_vq", "vq_recon")
+IMAGINE_LABELS = ("imagined", "copy-last", "copy-last (VQ)", "VQ ceiling")
 
 
 def eval_row(folder: Path) -> dict[str, Any]:
@@ -60,11 +62,12 @@ def imagine_row(run: str, folders: Sequence[Path], horizons: Sequence[int] = HOR
     """Mean over episodes (and views) of PSNR/SSIM per horizon for imagined frames, copy-last and VQ ceiling."""
     metrics = [json.loads((f / "metrics.json").read_text()) for f in folders]
     row: dict[str, Any] = {"name": run, "episodes": len(metrics)}
-    for key in ("imagined", "copy_last_frame", "vq_recon"):
+    for key in IMAGINE_ROWS:
         for q in ("psnr", "ssim"):
             per_h = []
             for h in horizons:
-                vals = [m[key]["mean"][q][m["horizons"].index(h)] for m in metrics if h in m["horizons"]]
+                vals = [m[key]["mean"][q][m["horizons"].index(h)] for m in metrics
+                        if key in m and h in m["horizons"] and m[key]["mean"][q][m["horizons"].index(h)] is not None]
                 per_h.append(float(np.mean(vals)) if vals else None)
             row[f"{key}/{q}"] = per_h
     return row
@@ -103,13 +106,13 @@ def markdown(tables: dict[str, list[dict[str, Any]]], horizons: Sequence[int] = 
               "| run | steps | " + " | ".join(HELD_OUT_TERMS) + " |", "| --- | ---: |" + " ---: |" * len(HELD_OUT_TERMS)]
     for r in tables["runs"]:
         lines.append(f"| {r['name']} | {r['step']} | " + " | ".join(_num(r[t]) for t in HELD_OUT_TERMS) + " |")
+    header = [f"{label} PSNR" for label in IMAGINE_LABELS] + [f"{label} SSIM" for label in IMAGINE_LABELS]
     lines += ["", "## World-model imagination (mean over episodes and views)", "",
-              "| run | horizon | imagined PSNR | copy-last PSNR | VQ ceiling PSNR | imagined SSIM | copy-last SSIM | "
-              "VQ ceiling SSIM | episodes |", "| --- | ---: |" + " ---: |" * 7]
+              "| run | horizon | " + " | ".join(header) + " | episodes |", "| --- | ---: |" + " ---: |" * 9]
     for r in tables["imagine"]:
         for i, h in enumerate(horizons):
-            cells = [_num(r[f"{k}/psnr"][i], 2) for k in ("imagined", "copy_last_frame", "vq_recon")]
-            cells += [_num(r[f"{k}/ssim"][i]) for k in ("imagined", "copy_last_frame", "vq_recon")]
+            cells = [_num(r[f"{k}/psnr"][i], 2) for k in IMAGINE_ROWS]
+            cells += [_num(r[f"{k}/ssim"][i]) for k in IMAGINE_ROWS]
             lines.append(f"| {r['name']} | {h} | " + " | ".join(cells) + f" | {r['episodes']} |")
     return "\n".join(lines) + "\n"
 

@@ -23,7 +23,7 @@ def write_imagine(folder, imagined, copy_last, ceiling):
     block = lambda v: {"mean": {"psnr": v, "ssim": [x / 100 for x in v]}}  # noqa: E731
     (folder / "metrics.json").write_text(json.dumps({
         "horizons": horizons, "imagined": block(imagined), "copy_last_frame": block(copy_last),
-        "vq_recon": block(ceiling)}))
+        "copy_last_frame_vq": block([c - 1 for c in copy_last]), "vq_recon": block(ceiling)}))
 
 
 def write_run(folder, values, terms=("action_ce", "action_l1", "image_ce")):
@@ -60,7 +60,7 @@ def test_tables_pool_episodes_average_imagination_and_take_last_losses(tmp_path)
 
     md = markdown(tables)
     assert "| main_continuous_heldout | main | continuous | 40-42 | 33.3 |" in md
-    assert "| main | 10 | 20.00 | 20.00 | 35.00 |" in md
+    assert "| main | 10 | 20.00 | 20.00 | 19.00 | 35.00 |" in md
     path = write_results(tmp_path, "t")
     assert path.read_text().startswith("# t\n") and json.loads((tmp_path / "results.json").read_text())["runs"]
 
