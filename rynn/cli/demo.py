@@ -32,6 +32,8 @@ def _results(pipeline, args: dict, stages: dict) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the rynn-demo console script."""
     start(log=False)
+    called = Path(sys.argv[0]).name if argv is None else ""
+    prog = called if called.startswith("rynn-") else "rynn-pipeline"
     argv = sys.argv[1:] if argv is None else argv
     if not argv or argv[0] in ("-h", "--help"):
         print(__doc__.strip())
@@ -41,19 +43,19 @@ def main(argv: list[str] | None = None) -> int:
     try:
         pipeline = load_pipeline(argv[0], argv[1:])
     except (ConfigError, FileNotFoundError) as e:
-        print(f"rynn-demo: error: {e}", file=sys.stderr)
+        print(f"{prog}: error: {e}", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
     try:
         Runner(pipeline, {"report": _report, "results": _results}).run()
     except KeyboardInterrupt:
-        print("rynn-demo: interrupted; run the same command again to continue where it stopped", file=sys.stderr)
+        print(f"{prog}: interrupted; run the same command again to continue where it stopped", file=sys.stderr)
         return 130
     except (RuntimeError, ConfigError) as e:
-        print(f"rynn-demo: error: {e}", file=sys.stderr)
+        print(f"{prog}: error: {e}", file=sys.stderr)
         return 1
     written = [p for p in (Path(pipeline.out) / n for n in ("report.md", "results.md")) if p.is_file()]
-    print(f"rynn-demo: all stages done in {time.perf_counter() - t0:.0f} s; see {', '.join(map(str, written))}")
+    print(f"{prog}: all stages done in {time.perf_counter() - t0:.0f} s; see {', '.join(map(str, written))}")
     return 0
 
 

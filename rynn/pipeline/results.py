@@ -40,7 +40,7 @@ def eval_row(folder: Path) -> dict[str, Any]:
     return {"name": folder.name, "policy": Path(cfg["policy"]).parts[-3] if "/" in cfg["policy"] else cfg["policy"],
             "mode": options.get("mode", "-"), "suite": cfg["suite"], "episodes": n, "successes": k,
             "rate": k / n if n else 0.0, "ci95": (low, high),
-            "init_states": f"{inits[0]}-{inits[-1]}" if inits else "-"}
+            "init_states": "-" if not inits else str(inits[0]) if len(inits) == 1 else f"{inits[0]}-{inits[-1]}"}
 
 
 def held_out_row(run_dir: Path) -> dict[str, Any]:
