@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from rynn.eval.metrics import wilson_interval
-from rynn.pipeline.report import read_scalars
+from rynn.pipeline.report import plot_losses, read_scalars
 
 RESULTS_MD = "results.md"
 HELD_OUT_TERMS = ("action_ce", "action_l1", "image_ce")
@@ -118,11 +118,13 @@ def markdown(tables: dict[str, list[dict[str, Any]]], horizons: Sequence[int] = 
 
 
 def write_results(out: str | Path, title: str = "rynn learning results") -> Path:
-    """Gather the tables under `out` and write out/results.md (and out/results.json)."""
+    """Gather the tables under `out` and write out/results.md, out/results.json and out/loss_<run>.png."""
     out = Path(out)
     tables = collect(out)
     if not any(tables.values()):
         raise FileNotFoundError(f"nothing to tabulate under {out}: no eval/, run or imagine/ folders")
+    for run in tables["runs"]:
+        plot_losses(read_scalars(out / run["name"]), out / f"loss_{run['name']}.png")
     (out / "results.json").write_text(json.dumps(tables, indent=2))
     path = out / RESULTS_MD
     path.write_text(f"# {title}\n\n" + markdown(tables))

@@ -33,6 +33,7 @@ def write_run(folder, values, terms=("action_ce", "action_l1", "image_ce")):
         for step, v in values:
             for term in ("action_ce", "action_l1", "image_ce"):
                 w.add_scalar(f"eval/loss/{term}", v if term in terms else 0.0, step)
+                w.add_scalar(f"loss/{term}", v if term in terms else 0.0, step)
 
 
 def test_tables_pool_episodes_average_imagination_and_take_last_losses(tmp_path):
@@ -63,6 +64,7 @@ def test_tables_pool_episodes_average_imagination_and_take_last_losses(tmp_path)
     assert "| main | 10 | 20.00 | 20.00 | 19.00 | 35.00 |" in md
     path = write_results(tmp_path, "t")
     assert path.read_text().startswith("# t\n") and json.loads((tmp_path / "results.json").read_text())["runs"]
+    assert (tmp_path / "loss_main.png").stat().st_size > 0
 
 
 def test_nothing_to_tabulate_is_an_error(tmp_path):
