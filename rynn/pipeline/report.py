@@ -28,7 +28,9 @@ def read_scalars(run_dir: str | Path) -> dict[str, list[tuple[int, float]]]:
 
 def plot_losses(scalars: dict[str, list[tuple[int, float]]], path: Path) -> Path:
     """Training and held-out loss terms against step, one panel per term."""
-    terms = sorted({t.split("/", 1)[1] for t in scalars if t.startswith("loss/")})
+    # A term that was never positive had nothing to score (e.g. action terms of a world-model-only run).
+    terms = sorted({t.split("/", 1)[1] for t, pts in scalars.items() if t.startswith("loss/") and
+                    any(v > 0 for _, v in pts)})
     if not terms:
         raise ValueError(f"no loss/* scalars found to plot; tags were {sorted(scalars)}")
     fig = Figure(figsize=(4 * len(terms), 3.2), dpi=100)
