@@ -28,7 +28,8 @@ vars:
   imagine_init_state: 45
 stages:
   - name: record
-    run: [rynn-record, --suite, "{suite}", --tasks, "{tasks}", --episodes-per-task, "{episodes_per_task}", --image-size, "{image_size}",
+    run: [rynn-record, --suite, "{suite}", --tasks, "{tasks}", --episodes-per-task, "{episodes_per_task}",
+          --image-size, "{image_size}",
           --workers, "{workers}", --out, "{out}/data/{suite}"]
     resume: [--resume]
     outputs: ["{out}/data/{suite}"]
@@ -63,7 +64,8 @@ stages:
   - name: train_abl_no_wrist_state
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=abl_no_wrist_state,
           "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
-          "data.cache_dir={out}/cache", "train.steps={ablation_steps}", "model.views=[agentview]", "data.use_state=false"]
+          "data.cache_dir={out}/cache", "train.steps={ablation_steps}",
+          "model.views=[agentview]", "data.use_state=false"]
     outputs: ["{out}/abl_no_wrist_state/checkpoints/last"]
   - name: train_abl_wm_only
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=abl_wm_only,
@@ -71,62 +73,93 @@ stages:
           "data.cache_dir={out}/cache", "train.steps={ablation_steps}", "data.wm_ratio=1.0"]
     outputs: ["{out}/abl_wm_only/checkpoints/last"]
   - name: eval_expert
-    run: [rynn-eval, --policy, expert, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, expert,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/expert"]
     outputs: ["{out}/eval/expert/results.json"]
   - name: eval_random
-    run: [rynn-eval, --policy, random, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, random,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/random"]
     outputs: ["{out}/eval/random/results.json"]
   - name: eval_main_continuous_heldout
-    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, continuous, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, continuous,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/main_continuous_heldout"]
     outputs: ["{out}/eval/main_continuous_heldout/results.json"]
   - name: eval_main_continuous_seen
-    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, continuous, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{seen_episodes}", --first-init-state, "0",
+    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, continuous,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{seen_episodes}", --first-init-state, "0",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/main_continuous_seen"]
     outputs: ["{out}/eval/main_continuous_seen/results.json"]
   - name: eval_main_discrete_heldout
-    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, discrete, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, discrete,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/main_discrete_heldout"]
     outputs: ["{out}/eval/main_discrete_heldout/results.json"]
   - name: eval_main_discrete_seen
-    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, discrete, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{seen_episodes}", --first-init-state, "0",
+    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, discrete,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{seen_episodes}", --first-init-state, "0",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/main_discrete_seen"]
     outputs: ["{out}/eval/main_discrete_seen/results.json"]
+  - name: eval_main_continuous_heldout_replan1
+    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, continuous, --policy-option, n_action_steps=1,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
+          --out, "{out}/eval/main_continuous_heldout_replan1"]
+    outputs: ["{out}/eval/main_continuous_heldout_replan1/results.json"]
   - name: eval_abl_base_continuous
-    run: [rynn-eval, --policy, "{out}/abl_base/checkpoints/last", --mode, continuous, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/abl_base/checkpoints/last", --mode, continuous,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/abl_base_continuous"]
     outputs: ["{out}/eval/abl_base_continuous/results.json"]
   - name: eval_abl_base_discrete
-    run: [rynn-eval, --policy, "{out}/abl_base/checkpoints/last", --mode, discrete, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/abl_base/checkpoints/last", --mode, discrete,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/abl_base_discrete"]
     outputs: ["{out}/eval/abl_base_discrete/results.json"]
   - name: eval_abl_no_wm_continuous
-    run: [rynn-eval, --policy, "{out}/abl_no_wm/checkpoints/last", --mode, continuous, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/abl_no_wm/checkpoints/last", --mode, continuous,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/abl_no_wm_continuous"]
     outputs: ["{out}/eval/abl_no_wm_continuous/results.json"]
   - name: eval_abl_no_wm_discrete
-    run: [rynn-eval, --policy, "{out}/abl_no_wm/checkpoints/last", --mode, discrete, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/abl_no_wm/checkpoints/last", --mode, discrete,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/abl_no_wm_discrete"]
     outputs: ["{out}/eval/abl_no_wm_discrete/results.json"]
   - name: eval_abl_no_wrist_state_continuous
-    run: [rynn-eval, --policy, "{out}/abl_no_wrist_state/checkpoints/last", --mode, continuous, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/abl_no_wrist_state/checkpoints/last", --mode, continuous,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/abl_no_wrist_state_continuous"]
     outputs: ["{out}/eval/abl_no_wrist_state_continuous/results.json"]
   - name: eval_abl_no_mask_discrete
-    run: [rynn-eval, --policy, "{out}/abl_no_mask/checkpoints/last", --mode, discrete, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+    run: [rynn-eval, --policy, "{out}/abl_no_mask/checkpoints/last", --mode, discrete,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/abl_no_mask_discrete"]
     outputs: ["{out}/eval/abl_no_mask_discrete/results.json"]
