@@ -1,6 +1,6 @@
 # The learning results of docs/RESULTS.md: one long tiny-recipe run, the RynnVLA-002 ablations as pairs of shorter
 # runs that differ in one switch, suite success against the expert and random baselines, and world-model quality.
-#   rynn-pipeline recipes/results.yaml                                      (about 2.5 h on 2 CPU cores)
+#   rynn-pipeline recipes/results.yaml                     (hours on 2 CPU cores: the main run alone is 97.5 min)
 #   rynn-pipeline recipes/results.yaml out=runs/results-small vars.tasks=0,1 vars.episodes_per_task=4 \
 #       vars.tokenizer_overrides=vq_train.steps=50 vars.main_steps=40 vars.ablation_steps=20 vars.first_heldout=4 \
 #       vars.heldout_episodes=2 vars.seen_episodes=1 vars.ablation_episodes=1       (a subset: every stage, minutes)
