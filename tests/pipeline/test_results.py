@@ -86,3 +86,17 @@ def test_results_recipe_pairs_differ_in_one_switch():
     assert extra("abl_wm_only") == ["data.wm_ratio=1.0"]
     assert extra("abl_no_wrist_state") == ["model.views=[agentview]", "data.use_state=false"]
     assert p.stages[-1].builtin == "results"
+
+
+def test_rynn_pipeline_runs_the_results_stage(tmp_path, capsys):
+    import yaml
+
+    from rynn.cli.demo import main
+
+    write_eval(tmp_path / "eval" / "expert", "expert", None, [[1, 1]])
+    recipe = tmp_path / "pipe.yaml"
+    recipe.write_text(yaml.safe_dump({"out": str(tmp_path), "title": "t", "stages": [
+        {"name": "results", "builtin": "results", "args": {"out": "{out}"}, "outputs": ["{out}/results.md"]}]}))
+    assert main([str(recipe)]) == 0
+    assert "| expert | expert | - | 40-41 | 100.0 |" in (tmp_path / "results.md").read_text()
+    assert "results.md" in capsys.readouterr().out
