@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 
-import numpy as np
 import pytest
 import torch
 from synthetic_batches import make_batch
@@ -13,30 +12,13 @@ from rynn.model.backbone import backbone_hf_config, build_backbone
 from rynn.model.config import BackboneConfig
 from rynn.model.pretrained import CheckpointMismatchError, load_pretrained
 from rynn.model.rynn_model import RynnModel
-from rynn.tokenizers import (
-    StateActionConfig,
-    StateActionTokenizer,
-    TextConfig,
-    TextTokenizer,
-    TokenizerSet,
-    VQConfig,
-    VQTokenizer,
-)
-
-
-def tiny_tokenizers(codebook: int = 32) -> TokenizerSet:
-    vq = VQTokenizer(
-        VQConfig(image_size=32, factor=8, codebook_size=codebook, code_dim=8, channels=(8,) * 4, kmeans_init=False)
-    )
-    text = TextTokenizer.train(["put the red block in the bowl", "open the drawer"] * 4, TextConfig(vocab_size=40))
-    rng = np.random.default_rng(0)
-    sa = StateActionTokenizer.fit(rng.normal(size=(50, 8)), rng.normal(size=(50, 7)), StateActionConfig(n_bins=16))
-    return TokenizerSet.build(vq, text, sa)
+from rynn.testing import TinySpec, tiny_tokenizers
+from rynn.tokenizers import TokenizerSet
 
 
 @pytest.fixture(scope="module")
 def tokenizers() -> TokenizerSet:
-    return tiny_tokenizers()
+    return tiny_tokenizers(TinySpec(codebook_size=32))
 
 
 def test_save_load_gives_identical_outputs(tiny_config, tokenizers, tmp_path):
@@ -60,7 +42,7 @@ def test_save_load_gives_identical_outputs(tiny_config, tokenizers, tmp_path):
 def test_load_refuses_tokenizers_from_another_vocabulary(tiny_config, tokenizers, tmp_path):
     cfg = tiny_config.with_vocab(len(tokenizers.vocab), tokenizers.fingerprint())
     RynnModel(cfg).save_pretrained(tmp_path / "ckpt", tokenizers)
-    other = tiny_tokenizers(codebook=64)
+    other = tiny_tokenizers(TinySpec(codebook_size=64))
     other.save(tmp_path / "ckpt" / "tokenizers")  # a different tokenizer set dropped into the folder
     with pytest.raises(CheckpointMismatchError, match="vocab"):
         load_pretrained(tmp_path / "ckpt")
@@ -69,7 +51,7 @@ def test_load_refuses_tokenizers_from_another_vocabulary(tiny_config, tokenizers
 def test_load_refuses_retrained_tokenizers_of_the_same_size(tiny_config, tokenizers, tmp_path):
     cfg = tiny_config.with_vocab(len(tokenizers.vocab), tokenizers.fingerprint())
     RynnModel(cfg).save_pretrained(tmp_path / "ckpt", tokenizers)
-    tiny_tokenizers().save(tmp_path / "ckpt" / "tokenizers")  # same sizes, new random VQ weights
+    tiny_tokenizers(TinySpec(codebook_size=32, seed=1)).save(tmp_path / "ckpt" / "tokenizers")  # same sizes, new weights
     with pytest.raises(CheckpointMismatchError, match="fingerprint"):
         load_pretrained(tmp_path / "ckpt")
 
