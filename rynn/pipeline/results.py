@@ -26,6 +26,14 @@ IMAGINE_ROWS = ("imagined", "copy_last_frame", "copy_last_frame_vq", "vq_recon")
 IMAGINE_LABELS = ("imagined", "copy-last", "copy-last (VQ)", "VQ ceiling")
 
 
+def policy_name(policy: str) -> str:
+    """A built-in policy's name, the run of a `<run>/checkpoints/<step>` folder, else the folder's own name."""
+    parts = Path(policy).parts
+    if "checkpoints" in parts[1:]:
+        return parts[len(parts) - 1 - parts[::-1].index("checkpoints") - 1]
+    return parts[-1] if parts else policy
+
+
 def eval_row(folder: Path) -> dict[str, Any]:
     """Pooled success of one rynn-eval folder: successes over all its episodes, with a 95% Wilson interval."""
     path = folder / "results.json"
@@ -37,17 +45,16 @@ def eval_row(folder: Path) -> dict[str, Any]:
     low, high = wilson_interval(k, n)
     inits = sorted({int(e["init_state"]) for e in episodes})
     options = cfg.get("policy_options", {})
-    return {"name": folder.name, "policy": Path(cfg["policy"]).parts[-3] if "/" in cfg["policy"] else cfg["policy"],
+    return {"name": folder.name, "policy": policy_name(cfg["policy"]),
             "mode": options.get("mode", "-"), "suite": cfg["suite"], "episodes": n, "successes": k,
             "rate": k / n if n else 0.0, "ci95": (low, high),
             "init_states": "-" if not inits else str(inits[0]) if len(inits) == 1 else f"{inits[0]}-{inits[-1]}"}
 
 
-def held_out_row(run_dir: Path) -> dict[str, Any]:
+def held_out_row(run_dir: Path, scalars: dict[str, list[tuple[int, float]]]) -> dict[str, Any]:
     """The last held-out value of every loss term and the last training step of one run.
 
     A term that is exactly 0 had no tokens to score (e.g. action terms of a run without VLA samples): None."""
-    scalars = read_scalars(run_dir)
     if not scalars:
         raise FileNotFoundError(f"no TensorBoard scalars under {run_dir}")
     row: dict[str, Any] = {"name": run_dir.name}
@@ -81,10 +88,16 @@ def _num(x: float | None, digits: int = 3) -> str:
     return "-" if x is None else f"{x:.{digits}f}"
 
 
-def collect(out: Path) -> dict[str, list[dict[str, Any]]]:
-    """Every eval, training run and imagination set found under `out`."""
+def collect(out: Path, scalars: dict[str, dict] | None = None) -> dict[str, list[dict[str, Any]]]:
+    """Every eval, training run and imagination set found under `out`; `scalars` (run -> TensorBoard series) is
+    filled in when given, so callers that also plot need not parse the event files again."""
+    scalars = {} if scalars is None else scalars
     evals = [eval_row(d) for d in sorted((out / "eval").glob("*")) if (d / "results.json").is_file()]
-    runs = [held_out_row(d) for d in sorted(out.glob("*")) if (d / "tensorboard").is_dir()]
+    runs = []
+    for d in sorted(out.glob("*")):
+        if (d / "tensorboard").is_dir():
+            scalars[d.name] = read_scalars(d)
+            runs.append(held_out_row(d, scalars[d.name]))
     imagine = []
     for d in sorted((out / "imagine").glob("*")):
         eps = sorted(e for e in d.glob("*") if (e / "metrics.json").is_file())
@@ -120,11 +133,12 @@ def markdown(tables: dict[str, list[dict[str, Any]]], horizons: Sequence[int] = 
 def write_results(out: str | Path, title: str = "rynn learning results") -> Path:
     """Gather the tables under `out` and write out/results.md, out/results.json and out/loss_<run>.png."""
     out = Path(out)
-    tables = collect(out)
+    scalars: dict[str, dict] = {}
+    tables = collect(out, scalars)
     if not any(tables.values()):
         raise FileNotFoundError(f"nothing to tabulate under {out}: no eval/, run or imagine/ folders")
     for run in tables["runs"]:
-        plot_losses(read_scalars(out / run["name"]), out / f"loss_{run['name']}.png")
+        plot_losses(scalars[run["name"]], out / f"loss_{run['name']}.png")
     (out / "results.json").write_text(json.dumps(tables, indent=2))
     path = out / RESULTS_MD
     path.write_text(f"# {title}\n\n" + markdown(tables))

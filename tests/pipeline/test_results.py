@@ -5,7 +5,7 @@ import json
 import pytest
 
 from rynn.eval.metrics import wilson_interval
-from rynn.pipeline.results import collect, markdown, write_results
+from rynn.pipeline.results import collect, markdown, policy_name, write_results
 from rynn.pipeline.stages import load_pipeline
 
 
@@ -20,7 +20,10 @@ def write_eval(folder, policy, mode, successes, init0=40):
 def write_imagine(folder, imagined, copy_last, ceiling):
     folder.mkdir(parents=True)
     horizons = list(range(1, len(imagined) + 1))
-    block = lambda v: {"mean": {"psnr": v, "ssim": [x / 100 for x in v]}}  # noqa: E731
+
+    def block(v):
+        return {"mean": {"psnr": v, "ssim": [x / 100 for x in v]}}
+
     (folder / "metrics.json").write_text(json.dumps({
         "horizons": horizons, "imagined": block(imagined), "copy_last_frame": block(copy_last),
         "copy_last_frame_vq": block([c - 1 for c in copy_last]), "vq_recon": block(ceiling)}))
@@ -65,6 +68,14 @@ def test_tables_pool_episodes_average_imagination_and_take_last_losses(tmp_path)
     path = write_results(tmp_path, "t")
     assert path.read_text().startswith("# t\n") and json.loads((tmp_path / "results.json").read_text())["runs"]
     assert (tmp_path / "loss_main.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("policy, name", [
+    ("expert", "expert"), ("runs/results/abl_no_mask/checkpoints/last", "abl_no_mask"),
+    ("/abs/run/checkpoints/step_000100", "run"), ("my_ckpt", "my_ckpt"), ("exports/ckpt", "ckpt"),
+])
+def test_policy_names_in_the_table(policy, name):
+    assert policy_name(policy) == name
 
 
 def test_nothing_to_tabulate_is_an_error(tmp_path):
