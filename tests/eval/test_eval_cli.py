@@ -75,11 +75,14 @@ def test_checkpoint_folder_goes_through_a_registered_loader(tmp_path, monkeypatc
     out = tmp_path / "eval"
     args = ["--policy", str(checkpoint), "--mode", "continuous", "--policy-option", "n_action_steps=4",
             "--policy-option", "decoding=parallel", "--suite", "spatial", "--tasks", "0",
-            "--episodes", "1", "--image-size", "32", "--out", str(out), "--quiet"]
+            "--episodes", "1", "--first-init-state", "40", "--image-size", "32", "--out", str(out), "--quiet"]
     assert main(args) == 0
     assert calls == [(checkpoint, {"mode": "continuous", "n_action_steps": 4, "decoding": "parallel"})]
-    latency = json.loads((out / "results.json").read_text())["summary"]["latency"]
-    assert latency["per_chunk"]["n"] == 220 // 4 and latency["per_action"]["n"] == 220
+    data = json.loads((out / "results.json").read_text())
+    assert [e["init_state"] for e in data["episodes"]] == [40] and data["config"]["first_init_state"] == 40
+    latency = data["summary"]["latency"]
+    steps = data["episodes"][0]["steps"]
+    assert latency["per_chunk"]["n"] == -(-steps // 4) and latency["per_action"]["n"] == steps
     assert "| per chunk |" in (out / "results.md").read_text()
 
 
