@@ -1,8 +1,10 @@
-"""`rynn-pipeline RECIPE [key=value | vars.key=value ...]`: run a pipeline recipe stage by stage.
+"""`rynn-pipeline RECIPE [--only STAGE[,STAGE...]] [key=value | vars.key=value ...]`: run a pipeline recipe
+stage by stage.
 
 `rynn-demo` is the same command (`make demo` runs `rynn-demo recipes/demo.yaml`); recipes/results.yaml makes the
 tables of docs/RESULTS.md. Finished stages are skipped on a re-run (their fingerprints match); an interrupted stage
-resumes.
+resumes. `--only` runs just the named stages (their fingerprints are those of a full run), so independent stages
+can run in parallel processes and a later full run skips what they finished.
 """
 
 from __future__ import annotations
@@ -40,6 +42,14 @@ def main(argv: list[str] | None = None) -> int:
         return 0 if argv else 2
     from rynn.pipeline.stages import Runner, load_pipeline
 
+    argv, only = list(argv), None
+    if "--only" in argv:
+        i = argv.index("--only")
+        if i + 1 >= len(argv) or argv[i + 1].startswith("-"):
+            print(f"{prog}: error: --only needs comma-separated stage names", file=sys.stderr)
+            return 2
+        only = [s for s in argv.pop(i + 1).split(",") if s]
+        argv.pop(i)
     try:
         pipeline = load_pipeline(argv[0], argv[1:])
     except (ConfigError, FileNotFoundError) as e:
@@ -47,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     t0 = time.perf_counter()
     try:
-        Runner(pipeline, {"report": _report, "results": _results}).run()
+        Runner(pipeline, {"report": _report, "results": _results}).run(only)
     except KeyboardInterrupt:
         print(f"{prog}: interrupted; run the same command again to continue where it stopped", file=sys.stderr)
         return 130

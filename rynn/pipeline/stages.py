@@ -17,6 +17,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from collections.abc import Sequence
 from typing import Any, Callable
 
 from rynn.config import ConfigError, apply_overrides, from_dict, load_yaml
@@ -112,14 +113,27 @@ class Runner:
         tmp.write_text(json.dumps(data, indent=2))
         tmp.replace(self._marker(name))
 
-    def run(self) -> dict[str, dict]:
-        """Run every stage; returns {stage: marker} with status, fingerprint and seconds."""
+    def run(self, only: Sequence[str] | None = None) -> dict[str, dict]:
+        """Run every stage (or just the stages named in `only`, in recipe order); returns {stage: marker} with
+        status, fingerprint and seconds.
+
+        Fingerprints chain through the commands, not through the runs, so `only` gives a stage the same
+        fingerprint as a full run does: independent stages can run as parallel `--only` processes, and a later full
+        run skips what they finished. A skipped stage's marker (if any) is passed on to builtins unchanged."""
+        names = [st.name for st in self.p.stages]
+        unknown = sorted(set(only or ()) - set(names))
+        if unknown:
+            raise ConfigError(f"unknown stage names {unknown}; this pipeline has {names}")
         upstream, results = "", {}
         n = len(self.p.stages)
         for i, st in enumerate(self.p.stages, 1):
             argv = [self.p.fill(a) for a in (st.run or [st.builtin, *map(str, st.args.values())])]
             fp = fingerprint(argv, upstream, Path(self.p.out))
             upstream = fp
+            if only is not None and st.name not in only:
+                if self._read(st.name):
+                    results[st.name] = self._read(st.name)
+                continue
             results[st.name] = self._run_stage(i, n, st, argv, fp, results)
         return results
 

@@ -77,3 +77,26 @@ def test_unknown_placeholder_and_bad_stage_are_clear_errors(tmp_path):
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(ConfigError, match="exactly one of"):
         _run(path)
+
+
+def test_only_runs_the_named_stages_with_the_fingerprints_of_a_full_run(tmp_path):
+    path = _recipe(tmp_path)
+    out = tmp_path / "out"
+    Runner(load_pipeline(path), {"report": _report}, log=lambda m: None).run(only=["copy"])
+    assert (out / "b.txt").read_text() == "hello!" and not (out / "a.txt").exists()
+    _run(path)  # the full run does what is left and skips what --only finished
+    assert (out / "count_a").read_text() == "x" and (out / "count_b").read_text() == "x"
+    assert json.loads((out / "report.md").read_text()) == ["copy", "make"]
+    with pytest.raises(ConfigError, match=r"unknown stage names \['nope'\]; this pipeline has \['make', 'copy'"):
+        Runner(load_pipeline(path), {}, log=lambda m: None).run(only=["nope"])
+
+
+def test_cli_only_option(tmp_path, capsys):
+    from rynn.cli.demo import main
+
+    path = _recipe(tmp_path)
+    assert main([str(path), "--only", "make", "vars.text=cli"]) == 0
+    out = tmp_path / "out"
+    assert (out / "a.txt").read_text() == "cli" and not (out / "b.txt").exists()
+    assert main([str(path), "--only"]) == 2
+    assert "--only needs comma-separated stage names" in capsys.readouterr().err
