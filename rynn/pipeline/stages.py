@@ -17,8 +17,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from collections.abc import Sequence
-from typing import Any, Callable
+from collections.abc import Callable, Sequence
+from typing import Any
 
 from rynn.config import ConfigError, apply_overrides, from_dict, load_yaml
 
