@@ -16,8 +16,8 @@ import shutil
 import subprocess
 import sys
 import time
-from pathlib import Path
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 from rynn.config import ConfigError, apply_overrides, from_dict, load_yaml
