@@ -34,19 +34,28 @@ def policy_name(policy: str) -> str:
     return parts[-1] if parts else policy
 
 
-def eval_row(folder: Path) -> dict[str, Any]:
-    """Pooled success of one rynn-eval folder: successes over all its episodes, with a 95% Wilson interval."""
+def eval_rows(folder: Path) -> list[dict[str, Any]]:
+    """Pooled success of one rynn-eval folder with a 95% Wilson interval: one row per suite it covers, and a
+    pooled `all` row after them when it covers more than one (a `--suite all` evaluation)."""
     path = folder / "results.json"
     if not path.is_file():
         raise FileNotFoundError(f"expected {path} (written by rynn-eval)")
     data = json.loads(path.read_text())
     cfg, episodes = data["config"], data["episodes"]
+    suites = list(dict.fromkeys(str(e["suite"]) for e in episodes)) or [str(cfg["suite"])]
+    groups = [(s, [e for e in episodes if str(e["suite"]) == s]) for s in suites]
+    if len(groups) > 1:
+        groups.append(("all", episodes))
+    return [_eval_row(folder.name, cfg, suite, eps) for suite, eps in groups]
+
+
+def _eval_row(name: str, cfg: dict[str, Any], suite: str, episodes: list[dict[str, Any]]) -> dict[str, Any]:
     n, k = len(episodes), sum(bool(e["success"]) for e in episodes)
     low, high = wilson_interval(k, n)
     inits = sorted({int(e["init_state"]) for e in episodes})
     options = cfg.get("policy_options", {})
-    return {"name": folder.name, "policy": policy_name(cfg["policy"]),
-            "mode": options.get("mode", "-"), "suite": cfg["suite"], "episodes": n, "successes": k,
+    return {"name": name, "policy": policy_name(cfg["policy"]),
+            "mode": options.get("mode", "-"), "suite": suite, "episodes": n, "successes": k,
             "rate": k / n if n else 0.0, "ci95": (low, high),
             "init_states": "-" if not inits else str(inits[0]) if len(inits) == 1 else f"{inits[0]}-{inits[-1]}"}
 
@@ -92,7 +101,7 @@ def collect(out: Path, scalars: dict[str, dict] | None = None) -> dict[str, list
     """Every eval, training run and imagination set found under `out`; `scalars` (run -> TensorBoard series) is
     filled in when given, so callers that also plot need not parse the event files again."""
     scalars = {} if scalars is None else scalars
-    evals = [eval_row(d) for d in sorted((out / "eval").glob("*")) if (d / "results.json").is_file()]
+    evals = [r for d in sorted((out / "eval").glob("*")) if (d / "results.json").is_file() for r in eval_rows(d)]
     runs = []
     for d in sorted(out.glob("*")):
         if (d / "tensorboard").is_dir():
@@ -109,11 +118,12 @@ def collect(out: Path, scalars: dict[str, dict] | None = None) -> dict[str, list
 def markdown(tables: dict[str, list[dict[str, Any]]], horizons: Sequence[int] = HORIZONS) -> str:
     """The three tables as Markdown."""
     lines = ["## Success in the suite", "",
-             "| eval | policy | head | init states | success % | 95% CI | episodes |",
-             "| --- | --- | --- | --- | ---: | --- | ---: |"]
+             "| eval | policy | head | suite | init states | success % | 95% CI | episodes |",
+             "| --- | --- | --- | --- | --- | ---: | --- | ---: |"]
     for r in tables["evals"]:
         lo, hi = r["ci95"]
-        lines.append(f"| {r['name']} | {r['policy']} | {r['mode']} | {r['init_states']} | {_pct(r['rate'])} | "
+        lines.append(f"| {r['name']} | {r['policy']} | {r['mode']} | {r['suite']} | {r['init_states']} | "
+                     f"{_pct(r['rate'])} | "
                      f"[{_pct(lo)}, {_pct(hi)}] | {r['episodes']} |")
     lines += ["", "## Held-out losses (last evaluation of each run)", "",
               "| run | steps | " + " | ".join(HELD_OUT_TERMS) + " |", "| --- | ---: |" + " ---: |" * len(HELD_OUT_TERMS)]

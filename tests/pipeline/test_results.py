@@ -9,11 +9,13 @@ from rynn.pipeline.results import collect, markdown, policy_name, write_results
 from rynn.pipeline.stages import load_pipeline
 
 
-def write_eval(folder, policy, mode, successes, init0=40):
+def write_eval(folder, policy, mode, successes, init0=40, suites=("spatial",)):
+    """successes[task][episode]; with several suites, task t belongs to suites[t % len(suites)]."""
     folder.mkdir(parents=True)
-    episodes = [{"suite": "spatial", "task": t, "init_state": init0 + i, "success": bool(s)}
+    episodes = [{"suite": suites[t % len(suites)], "task": t, "init_state": init0 + i, "success": bool(s)}
                 for t, row in enumerate(successes) for i, s in enumerate(row)]
-    config = {"policy": policy, "suite": "spatial", "policy_options": {"mode": mode} if mode else {}}
+    config = {"policy": policy, "suite": suites[0] if len(suites) == 1 else "all",
+              "policy_options": {"mode": mode} if mode else {}}
     (folder / "results.json").write_text(json.dumps({"config": config, "summary": {}, "episodes": episodes}))
 
 
@@ -63,11 +65,21 @@ def test_tables_pool_episodes_average_imagination_and_take_last_losses(tmp_path)
     assert im["copy_last_frame/ssim"] == pytest.approx([0.2, 0.2, 0.2])
 
     md = markdown(tables)
-    assert "| main_continuous_heldout | main | continuous | 40-42 | 33.3 |" in md
+    assert "| main_continuous_heldout | main | continuous | spatial | 40-42 | 33.3 |" in md
     assert "| main | 10 | 20.00 | 20.00 | 19.00 | 35.00 |" in md
     path = write_results(tmp_path, "t")
     assert path.read_text().startswith("# t\n") and json.loads((tmp_path / "results.json").read_text())["runs"]
     assert (tmp_path / "loss_main.png").stat().st_size > 0
+
+
+def test_an_evaluation_over_several_suites_gets_a_row_per_suite_and_a_pooled_row(tmp_path):
+    write_eval(tmp_path / "eval" / "all4_discrete", "runs/suites/all4/checkpoints/last", "discrete",
+               [[1, 1], [0, 0], [1, 0], [0, 1]], suites=("spatial", "long"))
+    rows = collect(tmp_path)["evals"]
+    assert [(r["suite"], r["successes"], r["episodes"]) for r in rows] == [("spatial", 3, 4), ("long", 1, 4),
+                                                                           ("all", 4, 8)]
+    assert rows[1]["ci95"] == pytest.approx(wilson_interval(1, 4))
+    assert "| all4_discrete | all4 | discrete | long | 40-41 | 25.0 |" in markdown(collect(tmp_path))
 
 
 @pytest.mark.parametrize("policy, name", [
@@ -109,5 +121,5 @@ def test_rynn_pipeline_runs_the_results_stage(tmp_path, capsys):
     recipe.write_text(yaml.safe_dump({"out": str(tmp_path), "title": "t", "stages": [
         {"name": "results", "builtin": "results", "args": {"out": "{out}"}, "outputs": ["{out}/results.md"]}]}))
     assert main([str(recipe)]) == 0
-    assert "| expert | expert | - | 40-41 | 100.0 |" in (tmp_path / "results.md").read_text()
+    assert "| expert | expert | - | spatial | 40-41 | 100.0 |" in (tmp_path / "results.md").read_text()
     assert "results.md" in capsys.readouterr().out
