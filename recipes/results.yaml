@@ -223,6 +223,27 @@ stages:
           --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
           --out, "{out}/imagine/abl_wm_only/task9_init{imagine_init_state}"]
     outputs: ["{out}/imagine/abl_wm_only/task9_init{imagine_init_state}/metrics.json"]
+  # The world-model ablation again at the main run's length: main without world-model samples.
+  - name: train_main_no_wm
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=main_no_wm,
+          "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
+          "data.cache_dir={out}/cache", "train.steps={main_steps}", "train.eval_every=100", "train.save_every=250",
+          "data.wm_ratio=0.0"]
+    outputs: ["{out}/main_no_wm/checkpoints/last"]
+  - name: eval_main_no_wm_continuous_heldout
+    run: [rynn-eval, --policy, "{out}/main_no_wm/checkpoints/last", --mode, continuous,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
+          --out, "{out}/eval/main_no_wm_continuous_heldout"]
+    outputs: ["{out}/eval/main_no_wm_continuous_heldout/results.json"]
+  - name: eval_main_no_wm_discrete_heldout
+    run: [rynn-eval, --policy, "{out}/main_no_wm/checkpoints/last", --mode, discrete,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
+          --out, "{out}/eval/main_no_wm_discrete_heldout"]
+    outputs: ["{out}/eval/main_no_wm_discrete_heldout/results.json"]
   - name: results
     builtin: results
     args:

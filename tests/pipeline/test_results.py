@@ -108,6 +108,9 @@ def test_results_recipe_pairs_differ_in_one_switch():
     assert extra("abl_no_wm") == ["data.wm_ratio=0.0"]
     assert extra("abl_wm_only") == ["data.wm_ratio=1.0"]
     assert extra("abl_no_wrist_state") == ["model.views=[agentview]", "data.use_state=false"]
+    main = runs["main"]
+    assert [a for a in runs["main_no_wm"] if a not in main and not a.startswith("name=")] == ["data.wm_ratio=0.0"]
+    assert len(runs["main_no_wm"]) == len(main) + 1
     assert p.stages[-1].builtin == "results"
 
 
