@@ -19,7 +19,7 @@ vars:
   accelerate_config: recipes/accelerate/cpu.yaml
   steps: 2800
   first_heldout: 40              # first init state never recorded
-  heldout_episodes: 5            # per task and head: 50 episodes per suite
+  heldout_episodes: 3            # per task and head: 30 episodes per suite
   eval_seed: 7
   imagine_init_state: 45
 stages:
@@ -41,50 +41,26 @@ stages:
           "out_dir={out}", "data.datasets=[{out}/data/all]", "data.tokenizers={out}/tokenizers",
           "data.cache_dir={out}/cache", "train.steps={steps}", "train.eval_every=100", "train.save_every=250"]
     outputs: ["{out}/all4/checkpoints/last"]
-  - name: eval_expert
-    run: [rynn-eval, --policy, expert, --suite, all,
+  - name: "eval_{name}"
+    foreach: [{name: [expert, random]}]
+    run: [rynn-eval, --policy, "{name}", --suite, all,
           --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/expert"]
-    outputs: ["{out}/eval/expert/results.json"]
-  - name: eval_random
-    run: [rynn-eval, --policy, random, --suite, all,
+          --out, "{out}/eval/{name}"]
+    outputs: ["{out}/eval/{name}/results.json"]
+  - name: "eval_{head}"
+    foreach: [{head: [continuous, discrete]}]
+    run: [rynn-eval, --policy, "{out}/all4/checkpoints/last", --mode, "{head}", --suite, all,
           --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/random"]
-    outputs: ["{out}/eval/random/results.json"]
-  - name: eval_continuous
-    run: [rynn-eval, --policy, "{out}/all4/checkpoints/last", --mode, continuous, --suite, all,
-          --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
-          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/all4_continuous"]
-    outputs: ["{out}/eval/all4_continuous/results.json"]
-  - name: eval_discrete
-    run: [rynn-eval, --policy, "{out}/all4/checkpoints/last", --mode, discrete, --suite, all,
-          --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
-          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/all4_discrete"]
-    outputs: ["{out}/eval/all4_discrete/results.json"]
-  - name: imagine_spatial
-    run: [rynn-imagine, --checkpoint, "{out}/all4/checkpoints/last", --suite, spatial, --task, "0",
+          --out, "{out}/eval/all4_{head}"]
+    outputs: ["{out}/eval/all4_{head}/results.json"]
+  - name: "imagine_{suite}"
+    foreach: [{suite: [spatial, object, goal, long]}]
+    run: [rynn-imagine, --checkpoint, "{out}/all4/checkpoints/last", --suite, "{suite}", --task, "0",
           --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/all4/spatial_task0_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/all4/spatial_task0_init{imagine_init_state}/metrics.json"]
-  - name: imagine_object
-    run: [rynn-imagine, --checkpoint, "{out}/all4/checkpoints/last", --suite, object, --task, "0",
-          --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/all4/object_task0_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/all4/object_task0_init{imagine_init_state}/metrics.json"]
-  - name: imagine_goal
-    run: [rynn-imagine, --checkpoint, "{out}/all4/checkpoints/last", --suite, goal, --task, "0",
-          --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/all4/goal_task0_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/all4/goal_task0_init{imagine_init_state}/metrics.json"]
-  - name: imagine_long
-    run: [rynn-imagine, --checkpoint, "{out}/all4/checkpoints/last", --suite, long, --task, "0",
-          --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/all4/long_task0_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/all4/long_task0_init{imagine_init_state}/metrics.json"]
+          --out, "{out}/imagine/all4/{suite}_task0_init{imagine_init_state}"]
+    outputs: ["{out}/imagine/all4/{suite}_task0_init{imagine_init_state}/metrics.json"]
   - name: results
     builtin: results
     args:

@@ -72,48 +72,27 @@ stages:
           "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
           "data.cache_dir={out}/cache", "train.steps={ablation_steps}", "data.wm_ratio=1.0"]
     outputs: ["{out}/abl_wm_only/checkpoints/last"]
-  - name: eval_expert
-    run: [rynn-eval, --policy, expert,
+  # Evaluations: "{name}" names the folder under {out}/eval; episodes per task from init state "first" on.
+  - name: "eval_{name}"
+    foreach: [{name: [expert, random], episodes: "{heldout_episodes}", first: "{first_heldout}"}]
+    run: [rynn-eval, --policy, "{name}",
           --suite, "{suite}", --tasks, "{tasks}",
-          --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --episodes, "{episodes}", --first-init-state, "{first}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/expert"]
-    outputs: ["{out}/eval/expert/results.json"]
-  - name: eval_random
-    run: [rynn-eval, --policy, random,
+          --out, "{out}/eval/{name}"]
+    outputs: ["{out}/eval/{name}/results.json"]
+  - name: "eval_{name}"
+    foreach:
+      - {name: main_continuous_heldout, run: main, head: continuous, episodes: "{heldout_episodes}", first: "{first_heldout}"}
+      - {name: main_continuous_seen, run: main, head: continuous, episodes: "{seen_episodes}", first: "0"}
+      - {name: main_discrete_heldout, run: main, head: discrete, episodes: "{heldout_episodes}", first: "{first_heldout}"}
+      - {name: main_discrete_seen, run: main, head: discrete, episodes: "{seen_episodes}", first: "0"}
+    run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, "{head}",
           --suite, "{suite}", --tasks, "{tasks}",
-          --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --episodes, "{episodes}", --first-init-state, "{first}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/random"]
-    outputs: ["{out}/eval/random/results.json"]
-  - name: eval_main_continuous_heldout
-    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, continuous,
-          --suite, "{suite}", --tasks, "{tasks}",
-          --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
-          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/main_continuous_heldout"]
-    outputs: ["{out}/eval/main_continuous_heldout/results.json"]
-  - name: eval_main_continuous_seen
-    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, continuous,
-          --suite, "{suite}", --tasks, "{tasks}",
-          --episodes, "{seen_episodes}", --first-init-state, "0",
-          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/main_continuous_seen"]
-    outputs: ["{out}/eval/main_continuous_seen/results.json"]
-  - name: eval_main_discrete_heldout
-    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, discrete,
-          --suite, "{suite}", --tasks, "{tasks}",
-          --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
-          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/main_discrete_heldout"]
-    outputs: ["{out}/eval/main_discrete_heldout/results.json"]
-  - name: eval_main_discrete_seen
-    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, discrete,
-          --suite, "{suite}", --tasks, "{tasks}",
-          --episodes, "{seen_episodes}", --first-init-state, "0",
-          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/main_discrete_seen"]
-    outputs: ["{out}/eval/main_discrete_seen/results.json"]
+          --out, "{out}/eval/{name}"]
+    outputs: ["{out}/eval/{name}/results.json"]
   - name: eval_main_continuous_heldout_replan1
     run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, continuous, --policy-option, n_action_steps=1,
           --suite, "{suite}", --tasks, "{tasks}",
@@ -121,108 +100,26 @@ stages:
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/main_continuous_heldout_replan1"]
     outputs: ["{out}/eval/main_continuous_heldout_replan1/results.json"]
-  - name: eval_abl_base_continuous
-    run: [rynn-eval, --policy, "{out}/abl_base/checkpoints/last", --mode, continuous,
+  - name: "eval_{name}"
+    foreach:
+      - {name: abl_base_continuous, run: abl_base, head: continuous, episodes: "{ablation_episodes}", first: "{first_heldout}"}
+      - {name: abl_base_discrete, run: abl_base, head: discrete, episodes: "{ablation_episodes}", first: "{first_heldout}"}
+      - {name: abl_no_wm_continuous, run: abl_no_wm, head: continuous, episodes: "{ablation_episodes}", first: "{first_heldout}"}
+      - {name: abl_no_wm_discrete, run: abl_no_wm, head: discrete, episodes: "{ablation_episodes}", first: "{first_heldout}"}
+      - {name: abl_no_wrist_state_continuous, run: abl_no_wrist_state, head: continuous, episodes: "{ablation_episodes}", first: "{first_heldout}"}
+      - {name: abl_no_mask_discrete, run: abl_no_mask, head: discrete, episodes: "{ablation_episodes}", first: "{first_heldout}"}
+    run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, "{head}",
           --suite, "{suite}", --tasks, "{tasks}",
-          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+          --episodes, "{episodes}", --first-init-state, "{first}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/abl_base_continuous"]
-    outputs: ["{out}/eval/abl_base_continuous/results.json"]
-  - name: eval_abl_base_discrete
-    run: [rynn-eval, --policy, "{out}/abl_base/checkpoints/last", --mode, discrete,
-          --suite, "{suite}", --tasks, "{tasks}",
-          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
-          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/abl_base_discrete"]
-    outputs: ["{out}/eval/abl_base_discrete/results.json"]
-  - name: eval_abl_no_wm_continuous
-    run: [rynn-eval, --policy, "{out}/abl_no_wm/checkpoints/last", --mode, continuous,
-          --suite, "{suite}", --tasks, "{tasks}",
-          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
-          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/abl_no_wm_continuous"]
-    outputs: ["{out}/eval/abl_no_wm_continuous/results.json"]
-  - name: eval_abl_no_wm_discrete
-    run: [rynn-eval, --policy, "{out}/abl_no_wm/checkpoints/last", --mode, discrete,
-          --suite, "{suite}", --tasks, "{tasks}",
-          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
-          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/abl_no_wm_discrete"]
-    outputs: ["{out}/eval/abl_no_wm_discrete/results.json"]
-  - name: eval_abl_no_wrist_state_continuous
-    run: [rynn-eval, --policy, "{out}/abl_no_wrist_state/checkpoints/last", --mode, continuous,
-          --suite, "{suite}", --tasks, "{tasks}",
-          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
-          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/abl_no_wrist_state_continuous"]
-    outputs: ["{out}/eval/abl_no_wrist_state_continuous/results.json"]
-  - name: eval_abl_no_mask_discrete
-    run: [rynn-eval, --policy, "{out}/abl_no_mask/checkpoints/last", --mode, discrete,
-          --suite, "{suite}", --tasks, "{tasks}",
-          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
-          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/abl_no_mask_discrete"]
-    outputs: ["{out}/eval/abl_no_mask_discrete/results.json"]
-  - name: imagine_main_task0
-    run: [rynn-imagine, --checkpoint, "{out}/main/checkpoints/last", --suite, "{suite}", --task, "0",
+          --out, "{out}/eval/{name}"]
+    outputs: ["{out}/eval/{name}/results.json"]
+  - name: "imagine_{run}_task{task}"
+    foreach: [{run: [main, abl_base, abl_wm_only], task: [0, 3, 6, 9]}]
+    run: [rynn-imagine, --checkpoint, "{out}/{run}/checkpoints/last", --suite, "{suite}", --task, "{task}",
           --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/main/task0_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/main/task0_init{imagine_init_state}/metrics.json"]
-  - name: imagine_main_task3
-    run: [rynn-imagine, --checkpoint, "{out}/main/checkpoints/last", --suite, "{suite}", --task, "3",
-          --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/main/task3_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/main/task3_init{imagine_init_state}/metrics.json"]
-  - name: imagine_main_task6
-    run: [rynn-imagine, --checkpoint, "{out}/main/checkpoints/last", --suite, "{suite}", --task, "6",
-          --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/main/task6_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/main/task6_init{imagine_init_state}/metrics.json"]
-  - name: imagine_main_task9
-    run: [rynn-imagine, --checkpoint, "{out}/main/checkpoints/last", --suite, "{suite}", --task, "9",
-          --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/main/task9_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/main/task9_init{imagine_init_state}/metrics.json"]
-  - name: imagine_abl_base_task0
-    run: [rynn-imagine, --checkpoint, "{out}/abl_base/checkpoints/last", --suite, "{suite}", --task, "0",
-          --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/abl_base/task0_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/abl_base/task0_init{imagine_init_state}/metrics.json"]
-  - name: imagine_abl_base_task3
-    run: [rynn-imagine, --checkpoint, "{out}/abl_base/checkpoints/last", --suite, "{suite}", --task, "3",
-          --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/abl_base/task3_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/abl_base/task3_init{imagine_init_state}/metrics.json"]
-  - name: imagine_abl_base_task6
-    run: [rynn-imagine, --checkpoint, "{out}/abl_base/checkpoints/last", --suite, "{suite}", --task, "6",
-          --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/abl_base/task6_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/abl_base/task6_init{imagine_init_state}/metrics.json"]
-  - name: imagine_abl_base_task9
-    run: [rynn-imagine, --checkpoint, "{out}/abl_base/checkpoints/last", --suite, "{suite}", --task, "9",
-          --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/abl_base/task9_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/abl_base/task9_init{imagine_init_state}/metrics.json"]
-  - name: imagine_abl_wm_only_task0
-    run: [rynn-imagine, --checkpoint, "{out}/abl_wm_only/checkpoints/last", --suite, "{suite}", --task, "0",
-          --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/abl_wm_only/task0_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/abl_wm_only/task0_init{imagine_init_state}/metrics.json"]
-  - name: imagine_abl_wm_only_task3
-    run: [rynn-imagine, --checkpoint, "{out}/abl_wm_only/checkpoints/last", --suite, "{suite}", --task, "3",
-          --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/abl_wm_only/task3_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/abl_wm_only/task3_init{imagine_init_state}/metrics.json"]
-  - name: imagine_abl_wm_only_task6
-    run: [rynn-imagine, --checkpoint, "{out}/abl_wm_only/checkpoints/last", --suite, "{suite}", --task, "6",
-          --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/abl_wm_only/task6_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/abl_wm_only/task6_init{imagine_init_state}/metrics.json"]
-  - name: imagine_abl_wm_only_task9
-    run: [rynn-imagine, --checkpoint, "{out}/abl_wm_only/checkpoints/last", --suite, "{suite}", --task, "9",
-          --init-state, "{imagine_init_state}", --horizon, "10", --image-size, "{image_size}",
-          --out, "{out}/imagine/abl_wm_only/task9_init{imagine_init_state}"]
-    outputs: ["{out}/imagine/abl_wm_only/task9_init{imagine_init_state}/metrics.json"]
+          --out, "{out}/imagine/{run}/task{task}_init{imagine_init_state}"]
+    outputs: ["{out}/imagine/{run}/task{task}_init{imagine_init_state}/metrics.json"]
   # The world-model ablation again at the main run's length: main without world-model samples.
   - name: train_main_no_wm
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=main_no_wm,
@@ -230,20 +127,16 @@ stages:
           "data.cache_dir={out}/cache", "train.steps={main_steps}", "train.eval_every=100", "train.save_every=250",
           "data.wm_ratio=0.0"]
     outputs: ["{out}/main_no_wm/checkpoints/last"]
-  - name: eval_main_no_wm_continuous_heldout
-    run: [rynn-eval, --policy, "{out}/main_no_wm/checkpoints/last", --mode, continuous,
+  - name: "eval_{name}"
+    foreach:
+      - {name: main_no_wm_continuous_heldout, run: main_no_wm, head: continuous, episodes: "{heldout_episodes}", first: "{first_heldout}"}
+      - {name: main_no_wm_discrete_heldout, run: main_no_wm, head: discrete, episodes: "{heldout_episodes}", first: "{first_heldout}"}
+    run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, "{head}",
           --suite, "{suite}", --tasks, "{tasks}",
-          --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --episodes, "{episodes}", --first-init-state, "{first}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/main_no_wm_continuous_heldout"]
-    outputs: ["{out}/eval/main_no_wm_continuous_heldout/results.json"]
-  - name: eval_main_no_wm_discrete_heldout
-    run: [rynn-eval, --policy, "{out}/main_no_wm/checkpoints/last", --mode, discrete,
-          --suite, "{suite}", --tasks, "{tasks}",
-          --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
-          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
-          --out, "{out}/eval/main_no_wm_discrete_heldout"]
-    outputs: ["{out}/eval/main_no_wm_discrete_heldout/results.json"]
+          --out, "{out}/eval/{name}"]
+    outputs: ["{out}/eval/{name}/results.json"]
   - name: results
     builtin: results
     args:

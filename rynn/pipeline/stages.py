@@ -5,12 +5,21 @@ command (a console script and its arguments, `{var}` placeholders filled from th
 Python step (the report). Each stage's fingerprint hashes its resolved command, the contents of the files its
 arguments name, and the fingerprints of the stages before it; a finished stage with the same fingerprint is
 skipped. A stage that started but did not finish is re-run with its `resume` arguments.
+
+A stage with `foreach` stands for several stages: `foreach` is a list of mappings, and each mapping makes one copy
+of the stage (several, when its values are lists: one copy per combination, the first key outermost) with its
+`{key}` placeholders replaced by the mapping's values. The copies' names must differ, so the name names a key:
+
+    - name: "eval_{run}_{head}"
+      foreach: [{run: [main, abl_base], head: [continuous, discrete]}, {run: abl_no_mask, head: discrete}]
+      run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, "{head}", ...]
 """
 
 from __future__ import annotations
 
 import dataclasses
 import hashlib
+import itertools
 import json
 import shutil
 import subprocess
@@ -50,8 +59,8 @@ class Pipeline:
     title: str = "rynn pipeline"
 
     def __post_init__(self) -> None:
-        self.stages = [s if isinstance(s, Stage) else from_dict(Stage, s, f"stages[{i}]")
-                       for i, s in enumerate(self.stages)]
+        self.stages = [s if isinstance(s, Stage) else from_dict(Stage, e, f"stages[{i}]")
+                       for i, s in enumerate(self.stages) for e in ([s] if isinstance(s, Stage) else expand(s, i))]
         names = [s.name for s in self.stages]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
@@ -63,6 +72,35 @@ class Pipeline:
             return text.format(out=self.out, **self.vars)
         except KeyError as e:
             raise ConfigError(f"unknown placeholder {e} in {text!r}; variables: {sorted(self.vars) + ['out']}")
+
+
+def expand(stage: dict[str, Any], index: int = 0) -> list[dict[str, Any]]:
+    """The stages one recipe entry stands for: itself, or one copy per combination of its `foreach` values."""
+    if "foreach" not in stage:
+        return [stage]
+    items, body = stage["foreach"], {k: v for k, v in stage.items() if k != "foreach"}
+    if not isinstance(items, list) or not items or not all(isinstance(m, dict) and m for m in items):
+        raise ConfigError(f"stages[{index}] ({stage.get('name')!r}): foreach must be a non-empty list of non-empty "
+                          f"mappings of placeholder -> value (or list of values), got {items!r}")
+    combos = []
+    for m in items:
+        keys = list(m)
+        values = [v if isinstance(v, list) else [v] for v in m.values()]
+        combos += [dict(zip(keys, c)) for c in itertools.product(*values)]
+    return [_substitute(body, c) for c in combos]
+
+
+def _substitute(value: Any, names: dict[str, Any]) -> Any:
+    """`value` with the `{name}` placeholders of `names` filled in (strings inside lists and mappings too)."""
+    if isinstance(value, str):
+        for k, v in names.items():
+            value = value.replace("{" + str(k) + "}", str(v))
+        return value
+    if isinstance(value, list):
+        return [_substitute(v, names) for v in value]
+    if isinstance(value, dict):
+        return {k: _substitute(v, names) for k, v in value.items()}
+    return value
 
 
 def load_pipeline(path: str | Path, overrides: list[str] | None = None) -> Pipeline:

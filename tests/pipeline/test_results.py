@@ -126,3 +126,18 @@ def test_rynn_pipeline_runs_the_results_stage(tmp_path, capsys):
     assert main([str(recipe)]) == 0
     assert "| expert | expert | - | spatial | 40-41 | 100.0 |" in (tmp_path / "results.md").read_text()
     assert "results.md" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("recipe", ["recipes/results.yaml", "recipes/results-suites.yaml"])
+def test_every_evaluation_uses_a_trained_run_and_writes_under_its_own_name(recipe):
+    p = load_pipeline(recipe)
+    trained = {a.removeprefix("name=") for s in p.stages if s.run[:2] == ["accelerate", "launch"]
+               for a in s.run if a.startswith("name=")}
+    evals = [s for s in p.stages if s.name.startswith(("eval_", "imagine_"))]
+    assert evals and len({p.fill(s.outputs[0]) for s in evals}) == len(evals)
+    for s in evals:
+        argv = [p.fill(a) for a in s.run]
+        policy = argv[argv.index("--policy" if "--policy" in argv else "--checkpoint") + 1]
+        assert policy in ("expert", "random") or policy_name(policy) in trained, (s.name, policy)
+        if s.name.startswith("eval_"):
+            assert argv[argv.index("--out") + 1].endswith(s.name.removeprefix("eval_")), s.name

@@ -100,3 +100,28 @@ def test_cli_only_option(tmp_path, capsys):
     assert (out / "a.txt").read_text() == "cli" and not (out / "b.txt").exists()
     assert main([str(path), "--only"]) == 2
     assert "--only needs comma-separated stage names" in capsys.readouterr().err
+
+
+def test_foreach_makes_one_stage_per_combination_in_order(tmp_path):
+    from rynn.pipeline.stages import Pipeline
+
+    p = Pipeline(out=str(tmp_path), vars={"n": "5"}, stages=[
+        {"name": "eval_{run}_{head}", "foreach": [{"run": ["a", "b"], "head": ["x", "y"]}, {"run": "c", "head": "z"}],
+         "run": ["eval", "--policy", "{out}/{run}", "--mode", "{head}", "--episodes", "{n}"],
+         "outputs": ["{out}/eval/{run}_{head}"]},
+        {"name": "last", "builtin": "results", "args": {"dst": "{out}/r"}}])
+    assert [s.name for s in p.stages] == ["eval_a_x", "eval_a_y", "eval_b_x", "eval_b_y", "eval_c_z", "last"]
+    c = p.stages[4]
+    assert [p.fill(a) for a in c.run] == ["eval", "--policy", f"{tmp_path}/c", "--mode", "z", "--episodes", "5"]
+    assert p.fill(c.outputs[0]) == f"{tmp_path}/eval/c_z"
+
+
+@pytest.mark.parametrize("foreach, match", [
+    ([], "foreach must be a non-empty list"), ({"run": "a"}, "foreach must be a non-empty list"),
+    ([{"run": "a"}, {"run": "a"}], r"duplicate stage names \['eval_a'\]"),
+])
+def test_bad_foreach_is_a_clear_error(tmp_path, foreach, match):
+    from rynn.pipeline.stages import Pipeline
+
+    with pytest.raises(ConfigError, match=match):
+        Pipeline(out=str(tmp_path), stages=[{"name": "eval_{run}", "foreach": foreach, "run": ["x", "{run}"]}])
