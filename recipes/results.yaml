@@ -137,6 +137,14 @@ stages:
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
           --out, "{out}/eval/{name}"]
     outputs: ["{out}/eval/{name}/results.json"]
+  - name: eval_main_continuous_heldout_binarized
+    run: [rynn-eval, --policy, "{out}/main/checkpoints/last", --mode, continuous,
+          --policy-option, binarize_gripper=true,
+          --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "{image_size}", --video, "1",
+          --out, "{out}/eval/main_continuous_heldout_binarized"]
+    outputs: ["{out}/eval/main_continuous_heldout_binarized/results.json"]
   - name: results
     builtin: results
     args:

@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from rynn import decoding as dec
-from rynn.constants import STATE_DIM
+from rynn.constants import ACTION_DIM, STATE_DIM
 from rynn.data.samples import SampleBuilder, SampleConfig, VLAPrompt
 from rynn.model.checkpoints import TRAIN_CONFIG_FILE
 from rynn.model.pretrained import load_pretrained
@@ -30,6 +30,7 @@ from rynn.tokenizers import TokenizerSet
 
 MODES = ("continuous", "discrete")
 DECODINGS = ("auto", "parallel", "sequential", "uncached")
+GRIPPER = ACTION_DIM - 1  # the gripper's index in an action: -1 open, +1 closed
 
 
 @dataclass
@@ -42,6 +43,9 @@ class PolicyConfig:
         the KV cache) or `uncached` (K * A full-sequence forwards, the reference); the last two are for comparison.
         `auto` is parallel for a model trained with the action-attention mask and sequential for one without.
     temperature / top_k: discrete sampling inside the action bins (temperature 0 is greedy).
+    binarize_gripper: snap the gripper action (the last dimension) to -1 (open) or +1 (closed) at 0, as LIBERO
+        policies do. The suite's experts only ever command -1 or +1, and the env closes the fingers linearly in
+        between, so a regression head's hedged 0.2 would half-close them.
     """
 
     mode: str = "continuous"
@@ -49,6 +53,7 @@ class PolicyConfig:
     decoding: str = "auto"
     temperature: float = 0.0
     top_k: int | None = None
+    binarize_gripper: bool = False
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -209,9 +214,16 @@ class RynnPolicy:
             hidden = self.model.hidden_states(prompts.ids, prompts.seg)  # (B, P, D)
             norm = self.model.continuous_actions(hidden, prompts.seg).float().clamp(-1, 1)  # (B, K, A)
             self.last_decode_passes = 1
-            return self.tok.state_action.unnormalize("action", norm.cpu().numpy())
+            return self._finish(self.tok.state_action.unnormalize("action", norm.cpu().numpy()))
         ids = self.decode_action_ids(prompts, template)  # (B, K, A)
-        return self.builder.actions_from_ids(ids.cpu().numpy())[0]
+        return self._finish(self.builder.actions_from_ids(ids.cpu().numpy())[0])
+
+    def _finish(self, actions: np.ndarray) -> np.ndarray:
+        """Raw actions (B, K, A) as executed: the gripper snapped to -1/+1 when `binarize_gripper` is set."""
+        if self.config.binarize_gripper:
+            actions = actions.copy()
+            actions[..., GRIPPER] = np.where(actions[..., GRIPPER] >= 0.0, 1.0, -1.0)
+        return actions
 
     def decode_action_ids(self, prompts: dec.PromptBatch, template: dec.Template,
                           decoding: str | None = None) -> torch.Tensor:

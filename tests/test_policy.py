@@ -178,6 +178,17 @@ def test_action_queue_open_loop_and_replanning(checkpoint):
     assert open_loop.select_action(obs).shape == (7,) and open_loop.num_chunks_predicted == 3
 
 
+@pytest.mark.parametrize("mode", ["continuous", "discrete"])
+def test_binarize_gripper_snaps_only_the_gripper(checkpoint, mode):
+    obs, _ = batch_obs(2)
+    raw = RynnPolicy.from_pretrained(checkpoint, mode=mode, device="cpu").predict_action_chunk(obs)
+    snapped = RynnPolicy.from_pretrained(checkpoint, mode=mode, device="cpu",
+                                         binarize_gripper=True).predict_action_chunk(obs)
+    np.testing.assert_allclose(snapped[..., :6], raw[..., :6], atol=1e-6)
+    np.testing.assert_array_equal(snapped[..., 6], np.where(raw[..., 6] >= 0, 1.0, -1.0))
+    assert not np.isin(raw[..., 6], (-1.0, 1.0)).all()  # the untrained heads do hedge: there was something to snap
+
+
 def test_history_changes_the_prediction(checkpoint):
     """M = 2 frames: the second call sees (frame 0, frame 1), not (frame 1, frame 1)."""
     policy = RynnPolicy.from_pretrained(checkpoint, device="cpu")
