@@ -47,6 +47,8 @@ def test_other_folders_are_declined_and_bad_options_refused(checkpoint, tmp_path
         checkpoint_loader(checkpoint, {"speed": "fast"})
     with pytest.raises(ValueError, match="mode"):
         checkpoint_loader(checkpoint, {"mode": "fast"})
+    factory = checkpoint_loader(checkpoint, {"binarize_gripper": True})  # every PolicyConfig field is an option
+    assert factory is not None and factory().config.binarize_gripper is True
 
 
 def test_continuous_mode_needs_a_continuous_head(tmp_path):

@@ -2,15 +2,16 @@
 
 The loader accepts a RynnModel folder (config.json + model.safetensors, e.g. `runs/tiny/checkpoints/last`) or a run
 folder (its latest checkpoint) and returns a picklable factory. Each worker process loads the model once and
-shares it between the policies it builds (one per task). Options: mode, device, n_action_steps, decoding,
-temperature, top_k, threads (torch intra-op threads; default 1 inside a worker process).
+shares it between the policies it builds (one per task). Options: every PolicyConfig field (mode, n_action_steps,
+decoding, temperature, top_k, binarize_gripper), device, and threads (torch intra-op threads; default 1 inside a
+worker process).
 """
 
 from __future__ import annotations
 
 import multiprocessing
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -22,7 +23,14 @@ from rynn.model import checkpoints
 from rynn.model.config import RynnConfig
 from rynn.model.pretrained import CONFIG_FILE, WEIGHTS_FILE
 
-OPTION_KEYS = ("mode", "device", "n_action_steps", "decoding", "temperature", "top_k", "threads")
+LOADER_KEYS = ("device", "threads")  # options of the loader itself; the rest are PolicyConfig fields
+
+
+def option_keys() -> tuple[str, ...]:
+    """Every option the loader accepts."""
+    from rynn.policy import PolicyConfig
+
+    return tuple(f.name for f in fields(PolicyConfig)) + LOADER_KEYS
 
 
 def is_model_folder(path: Path) -> bool:
@@ -78,9 +86,9 @@ def checkpoint_loader(path: Path, options: Mapping[str, Any]) -> CheckpointPolic
         if latest is None or not is_model_folder(latest):
             return None
         path = latest
-    unknown = sorted(set(options) - set(OPTION_KEYS))
+    unknown = sorted(set(options) - set(option_keys()))
     if unknown:
-        raise ValueError(f"unknown checkpoint policy options {unknown}; expected some of {list(OPTION_KEYS)}")
+        raise ValueError(f"unknown checkpoint policy options {unknown}; expected some of {list(option_keys())}")
     opts = tuple(sorted((k, v) for k, v in options.items() if v is not None))
     from rynn.policy import PolicyConfig
 
