@@ -2,7 +2,7 @@
 # record 40 demos per task of all 40 tasks, build tokenizers on them, train one model, then evaluate it with both
 # heads on held-out init states of every suite against the expert and random baselines, and imagine one held-out
 # episode per suite.
-#   rynn-pipeline recipes/results-suites.yaml                  (about 2 h on 2 CPU cores: the training is 85 min)
+#   rynn-pipeline recipes/results-suites.yaml                  (about 2 h on 2 CPU cores: the training is 75 min)
 #   rynn-pipeline recipes/results-suites.yaml out=runs/suites-small vars.episodes_per_task=2 \
 #       vars.tokenizer_overrides=vq_train.steps=30 vars.steps=20 vars.first_heldout=2 vars.heldout_episodes=1
 #                                                                             (a subset: every stage, minutes)
@@ -17,7 +17,7 @@ vars:
   tokenizer_overrides: "vq_train.steps=1000"
   recipe: recipes/tiny-cpu.yaml
   accelerate_config: recipes/accelerate/cpu.yaml
-  steps: 2800
+  steps: 2400
   first_heldout: 40              # first init state never recorded
   heldout_episodes: 3            # per task and head: 30 episodes per suite
   eval_seed: 7
