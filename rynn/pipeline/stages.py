@@ -186,8 +186,25 @@ class Runner:
             for o in outputs:  # inputs changed (or first run): start this stage from nothing
                 shutil.rmtree(o, ignore_errors=True) if o.is_dir() else o.unlink(missing_ok=True)
         self.log(f"[{i}/{n}] {st.name}: {'resuming' if resuming else 'running'} {' '.join(argv)}")
-        self._write(st.name, {"fingerprint": fp, "status": "started", "seconds": prev.get("seconds", 0.0)})
+        before = prev.get("seconds", 0.0) if resuming else 0.0  # time spent in earlier, interrupted attempts
+        self._write(st.name, {"fingerprint": fp, "status": "started", "seconds": before})
         t0 = time.perf_counter()
+        try:
+            self._execute(st, argv, resuming, results)
+            missing = [str(o) for o in outputs if not o.exists()]
+            if missing:
+                raise RuntimeError(f"stage {st.name!r} finished but did not write {missing}")
+        except BaseException:  # failed or interrupted: keep the time spent, so the finished stage reports it all
+            self._write(st.name, {"fingerprint": fp, "status": "started", "seconds": before + time.perf_counter() - t0})
+            raise
+        secs = before + time.perf_counter() - t0
+        marker = {"fingerprint": fp, "status": "done", "seconds": secs}
+        self._write(st.name, marker)
+        self.log(f"[{i}/{n}] {st.name}: finished in {secs:.0f} s")
+        return marker
+
+    def _execute(self, st: Stage, argv: list[str], resuming: bool, results: dict) -> None:
+        """Run one stage's builtin or command (with its resume arguments when resuming)."""
         if st.builtin:
             if st.builtin not in self.builtins:
                 raise ConfigError(f"stage {st.name!r}: unknown builtin {st.builtin!r}; known: {sorted(self.builtins)}")
@@ -197,14 +214,6 @@ class Runner:
             proc = subprocess.run(_resolve(cmd))
             if proc.returncode != 0:
                 raise RuntimeError(f"stage {st.name!r} failed with exit code {proc.returncode}: {' '.join(cmd)}")
-        missing = [str(o) for o in outputs if not o.exists()]
-        if missing:
-            raise RuntimeError(f"stage {st.name!r} finished but did not write {missing}")
-        secs = time.perf_counter() - t0 + (prev.get("seconds", 0.0) if resuming else 0.0)
-        marker = {"fingerprint": fp, "status": "done", "seconds": secs}
-        self._write(st.name, marker)
-        self.log(f"[{i}/{n}] {st.name}: finished in {secs:.0f} s")
-        return marker
 
 
 def _resolve(cmd: list[str]) -> list[str]:

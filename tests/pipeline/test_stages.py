@@ -125,3 +125,19 @@ def test_bad_foreach_is_a_clear_error(tmp_path, foreach, match):
 
     with pytest.raises(ConfigError, match=match):
         Pipeline(out=str(tmp_path), stages=[{"name": "eval_{run}", "foreach": foreach, "run": ["x", "{run}"]}])
+
+
+def test_a_stage_that_failed_once_reports_the_time_of_both_attempts(tmp_path):
+    from rynn.pipeline.stages import Pipeline
+
+    flaky = ("import pathlib,sys,time; f=pathlib.Path(sys.argv[1]); time.sleep(0.3); ok=f.exists(); "
+             "f.parent.mkdir(parents=True, exist_ok=True); f.touch(); sys.exit(0 if ok else 4)")
+    p = Pipeline(out=str(tmp_path / "out"), stages=[
+        {"name": "flaky", "run": [sys.executable, "-c", flaky, "{out}/flag"], "outputs": ["{out}/flag"],
+         "clean_on_change": False}])
+    with pytest.raises(RuntimeError, match="exit code 4"):
+        Runner(p, {}, log=lambda m: None).run()
+    first = json.loads((tmp_path / "out" / ".stages" / "flaky.json").read_text())
+    assert first["status"] == "started" and first["seconds"] >= 0.3
+    marker = Runner(p, {}, log=lambda m: None).run()["flaky"]
+    assert marker["status"] == "done" and marker["seconds"] >= first["seconds"] + 0.3
