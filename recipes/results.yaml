@@ -129,8 +129,8 @@ stages:
     outputs: ["{out}/main_no_wm/checkpoints/last"]
   - name: "eval_{name}"
     foreach:
-      - {name: main_no_wm_continuous_heldout, run: main_no_wm, head: continuous, episodes: "{heldout_episodes}", first: "{first_heldout}"}
-      - {name: main_no_wm_discrete_heldout, run: main_no_wm, head: discrete, episodes: "{heldout_episodes}", first: "{first_heldout}"}
+      - {name: main_no_wm_continuous_heldout, run: main_no_wm, head: continuous, episodes: "{ablation_episodes}", first: "{first_heldout}"}
+      - {name: main_no_wm_discrete_heldout, run: main_no_wm, head: discrete, episodes: "{ablation_episodes}", first: "{first_heldout}"}
     run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, "{head}",
           --suite, "{suite}", --tasks, "{tasks}",
           --episodes, "{episodes}", --first-init-state, "{first}",
