@@ -109,15 +109,23 @@ def test_sigterm_stops_a_parallel_run_promptly(tmp_path):
     import signal
     import subprocess
     import sys
+    import threading
     import time
 
     args = [sys.executable, "-m", "rynn.cli.eval", "--policy", "random", "--suite", "all", "--episodes", "50",
-            "--workers", "2", "--out", str(tmp_path / "eval"), "--quiet"]
-    child = subprocess.Popen(args, env=os.environ.copy(), stderr=subprocess.PIPE)
-    time.sleep(6)  # workers spawned and rolling out (the whole run takes minutes)
+            "--workers", "2", "--out", str(tmp_path / "eval")]
+    child = subprocess.Popen(args, env=os.environ.copy(), stderr=subprocess.PIPE, stdout=subprocess.DEVNULL)
+    err: list[bytes] = []
+    reader = threading.Thread(target=lambda: err.extend(iter(lambda: child.stderr.read1(4096), b"")), daemon=True)
+    reader.start()
+    deadline = time.monotonic() + 180  # a loaded machine imports slowly: wait for the progress bar, not a fixed time
+    while b"episodes:" not in b"".join(err) and time.monotonic() < deadline and child.poll() is None:
+        time.sleep(0.2)
+    time.sleep(2)  # workers spawned and rolling out (the whole run takes minutes)
     assert child.poll() is None
     start = time.monotonic()
     child.send_signal(signal.SIGTERM)
-    _, err = child.communicate(timeout=60)
-    assert child.returncode == 130 and "interrupted" in err.decode()
+    child.wait(timeout=60)
+    reader.join(timeout=10)
+    assert child.returncode == 130 and "interrupted" in b"".join(err).decode()
     assert time.monotonic() - start < 30  # queued episodes were cancelled, not run
