@@ -25,7 +25,8 @@ def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, flo
     denom = 1.0 + z2 / n
     center = (p + z2 / (2 * n)) / denom
     half = z * math.sqrt(p * (1.0 - p) / n + z2 / (4 * n * n)) / denom
-    return max(0.0, center - half), min(1.0, center + half)
+    # The interval always holds p; at 0 or n successes a float bound can land a rounding error past it.
+    return min(p, max(0.0, center - half)), max(p, min(1.0, center + half))
 
 
 def latency_summary(seconds: Sequence[float]) -> dict[str, float | int | None]:

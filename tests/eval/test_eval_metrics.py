@@ -28,6 +28,14 @@ def test_wilson_interval_edges():
         wilson_interval(3, 2)
 
 
+@pytest.mark.parametrize("n", range(1, 121))
+def test_wilson_interval_always_holds_the_rate(n):
+    """At 0 of n, 0.0 - 5.6e-17 once made matplotlib refuse a negative error bar (0 of 3, in rynn-eval)."""
+    for k in (0, n // 3, n):
+        lo, hi = wilson_interval(k, n)
+        assert 0.0 <= lo <= k / n <= hi <= 1.0
+
+
 def test_latency_summary():
     s = latency_summary([0.001] * 95 + [0.1] * 5)
     assert s["n"] == 100 and s["p50_ms"] == pytest.approx(1.0)
