@@ -5,7 +5,7 @@
 #   rynn-pipeline recipes/results-suites.yaml                  (about 2 h on 2 CPU cores: the training is 75 min)
 #   rynn-pipeline recipes/results-suites.yaml out=runs/suites-small vars.episodes_per_task=2 \
 #       vars.tokenizer_overrides=vq_train.steps=30 vars.steps=20 vars.first_heldout=2 vars.heldout_episodes=1
-#                                                                             (a subset: every stage, minutes)
+#                                                                     (a subset: every stage, about 9 minutes)
 # The results stage splits every evaluation by suite, so each suite gets its own row.
 title: "rynn learning results: one model on all four suites"
 out: runs/suites
