@@ -86,9 +86,10 @@ def checkpoint_loader(path: Path, options: Mapping[str, Any]) -> CheckpointPolic
         if latest is None or not is_model_folder(latest):
             return None
         path = latest
-    unknown = sorted(set(options) - set(option_keys()))
+    known = option_keys()
+    unknown = sorted(set(options) - set(known))
     if unknown:
-        raise ValueError(f"unknown checkpoint policy options {unknown}; expected some of {list(option_keys())}")
+        raise ValueError(f"unknown checkpoint policy options {unknown}; expected some of {list(known)}")
     opts = tuple(sorted((k, v) for k, v in options.items() if v is not None))
     from rynn.policy import PolicyConfig
 

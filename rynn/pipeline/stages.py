@@ -169,8 +169,9 @@ class Runner:
             fp = fingerprint(argv, upstream, Path(self.p.out))
             upstream = fp
             if only is not None and st.name not in only:
-                if self._read(st.name):
-                    results[st.name] = self._read(st.name)
+                marker = self._read(st.name)
+                if marker:
+                    results[st.name] = marker
                 continue
             results[st.name] = self._run_stage(i, n, st, argv, fp, results)
         return results
