@@ -1,6 +1,6 @@
 """The rynn simulation suite: LIBERO-like MuJoCo tabletop tasks, registered with gymnasium.
 
-`import rynn.sim` registers `rynn/{suite}-v0` for the four suites; `make_env` is the same env
+`import rynn.sim` registers `rynn/{suite}-v1` for the four suites; `make_env` is the same env
 `gymnasium.make` returns. Modules: `spec` (suite YAML -> SuiteSpec/TaskSpec), `assets` (object kinds from
 primitives), `scene` (the MJCF of a task), `init_states` (the 50 seeded init states), `world` (named access to
 the simulator state), `predicates` (On/In/Open/Close/TurnOn), `env` (RynnEnv), `experts` (scripted experts).
@@ -18,8 +18,8 @@ __all__ = ["NUM_INIT_STATES", "SuiteError", "SuiteSpec", "TaskSpec", "env_id", "
 
 
 def env_id(suite: str) -> str:
-    """The gymnasium id of `suite`, e.g. 'rynn/spatial-v0'."""
-    return f"rynn/{suite}-v0"
+    """The gymnasium id of `suite`, e.g. 'rynn/spatial-v1'."""
+    return f"rynn/{suite}-v1"
 
 
 def _register() -> None:

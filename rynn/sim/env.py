@@ -50,8 +50,10 @@ class RynnEnv(gym.Env):
     finger positions (2). With `render=False` the observation holds `state` only (no image keys at all), which
     is what the fast expert/benchmark paths use.
 
-    Action: float (7,). Translation a[:3] * 0.05 m and rotation (world-frame axis-angle) a[3:6] * 0.5 rad are
-    applied to the current eef pose; a[6] sets the fingers, -1 open, +1 closed, linear in between. Rule for
+    Action: float (7,). Translation a[:3] * 0.05 m is applied to the measured eef position, and rotation
+    (world-frame axis-angle) a[3:6] * 0.5 rad to the *commanded* orientation (the mocap target): the weld is soft
+    and the gripper lags, so composing onto the measured orientation would keep whatever tilt a fast move left
+    (a zero rotation action must hold the orientation). a[6] sets the fingers, -1 open, +1 closed, linear in between. Rule for
     bad input: a wrong shape or a non-finite value raises ValueError; finite values outside [-1, 1] are
     clipped to [-1, 1] element-wise. The eef target is also clipped to the workspace box.
 
@@ -158,7 +160,7 @@ class RynnEnv(gym.Env):
         w, d = self.world, self.data
         d.mocap_pos[w.mocap_target] = np.clip(w.eef_pos + POS_SCALE * a[:3], WORKSPACE[0], WORKSPACE[1])
         quat = np.zeros(4)
-        mujoco.mju_mulQuat(quat, axis_angle_to_quat(ROT_SCALE * a[3:6]), w.eef_quat)
+        mujoco.mju_mulQuat(quat, axis_angle_to_quat(ROT_SCALE * a[3:6]), w.target_quat)
         mujoco.mju_normalize4(quat)
         d.mocap_quat[w.mocap_target] = quat
         d.ctrl[:] = FINGER_OPEN * (1.0 - a[6]) / 2.0

@@ -17,12 +17,18 @@ N_SUBSTEPS = round(CONTROL_DT / TIMESTEP)
 FINGER_OPEN = 0.06  # finger slide position when fully open (m from the centre); 0 is closed
 FINGER_TIP = 0.01  # fingertips reach this far below the gripper centre (the eef point)
 FINGER_WIDTH = 0.012  # finger thickness along the closing direction (m)
-GRIPPER_HOME = (0.0, -0.12, 0.22)  # eef start position (m)
+# eef start position (m): above the far side of the table, outside the agentview and in front of nothing it could
+# hide (v0 started over the middle of the table, where it hid the target block of spatial tasks 0 and 8)
+GRIPPER_HOME = (0.0, 0.22, 0.30)
 TABLE_TOP = 0.0
 AGENTVIEW, WRIST = VIEWS  # camera names
 MAX_IMAGE_SIZE = 640  # offscreen framebuffer size (px)
 TABLE_HALF = (0.42, 0.32)  # table top half extents in x and y (m)
 TABLE_THICKNESS = 0.05
+
+# The agentview looks down 66 degrees so that the table fills the frame (v0's 39 degrees left 30% of it sky and
+# floor) while every init region stays in view: at 64 px no task object covers fewer than 15 px (v0: 0).
+_AGENT_UP = "0.9135 0.4067"  # the camera's y axis (0, sin 66, cos 66)
 
 _HEADER = f"""
 <mujoco model="rynn_tabletop">
@@ -87,7 +93,7 @@ def scene_xml(task: TaskSpec) -> str:
     <geom name="table" type="box" size="{TABLE_HALF[0]} {TABLE_HALF[1]} {TABLE_THICKNESS / 2}"
           pos="0 0 {TABLE_TOP - TABLE_THICKNESS / 2}"
           material="table"/>
-    <camera name="{AGENTVIEW}" pos="0 -0.52 0.46" xyaxes="1 0 0 0 0.633 0.774" fovy="66"/>
+    <camera name="{AGENTVIEW}" pos="0 -0.36 0.80" xyaxes="1 0 0 0 {_AGENT_UP}" fovy="46"/>
     {_GRIPPER}
     {bodies}
   </worldbody>

@@ -78,6 +78,11 @@ class World:
         return self.data.xquat[self.gripper].copy()
 
     @property
+    def target_quat(self) -> np.ndarray:
+        """The commanded eef orientation (the mocap target the gripper is welded to)."""
+        return self.data.mocap_quat[self.mocap_target].copy()
+
+    @property
     def fingers(self) -> np.ndarray:
         """The two finger slide positions (m from the centre; 0 closed)."""
         return self.data.qpos[self.finger_qpos].copy()

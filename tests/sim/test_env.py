@@ -10,7 +10,7 @@ from rynn.constants import ACTION_DIM, STATE_DIM, VIEWS
 
 
 def test_passes_gymnasium_env_checker():
-    env = gym.make("rynn/goal-v0", task=3, image_size=32)
+    env = gym.make("rynn/goal-v1", task=3, image_size=32)
     check_env(env.unwrapped, skip_render_check=True)
     env.close()
 
@@ -98,4 +98,30 @@ def test_render_returns_agentview():
     env = rs.make_env("spatial", 0, image_size=40, render_mode="rgb_array")
     obs, _ = env.reset(seed=0, options={"init_state": 0})
     np.testing.assert_array_equal(env.render(), obs["agentview"])
+    env.close()
+
+
+def tilt(env) -> float:
+    """Angle (rad) between the gripper's z axis and the world's (roll and pitch together)."""
+    z = env.unwrapped.data.xmat[env.unwrapped.world.gripper].reshape(3, 3)[:, 2]
+    return float(np.arccos(np.clip(z[2], -1.0, 1.0)))
+
+
+def test_a_zero_rotation_action_holds_the_orientation_through_fast_moves():
+    """v0 composed rotation onto the measured orientation: the soft weld lags in a fast move, so six full-speed
+    sideways steps with a zero rotation action left 0.168 rad of pitch that never went away. v1 composes onto the
+    commanded orientation, which a zero rotation action leaves as it is."""
+    env = rs.make_env("spatial", 0, render=False)
+    env.reset(seed=0, options={"init_state": 0})
+    sideways = np.zeros(ACTION_DIM)
+    worst = 0.0
+    for t in range(100):
+        sideways[0] = 1.0 if (t // 6) % 2 == 0 else -1.0  # full speed, reversing every six steps
+        env.step(sideways)
+        worst = max(worst, tilt(env))
+    still = np.zeros(ACTION_DIM)
+    for _ in range(10):
+        env.step(still)
+    assert tilt(env) < 0.01, (tilt(env), worst)  # no ratchet: the orientation comes back to upright
+    assert worst < 0.1  # and the lag during the moves stays small
     env.close()

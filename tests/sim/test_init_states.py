@@ -10,10 +10,11 @@ from rynn.sim.assets import KINDS
 from rynn.sim.init_states import init_state
 
 # sha256 of rounded init states; a change in the sampler or a suite file's regions changes these on purpose only.
+# (v1 moved the gripper's start to the far side of the table; the object poses are those of v0.)
 PINNED = {
-    ("spatial", 0, 0): "59bd588c33ec2b21",
-    ("object", 3, 7): "582af6a7472a4c5d",
-    ("long", 9, 49): "46876a70d43ca22a",
+    ("spatial", 0, 0): "918d6f6dc7ede01a",
+    ("object", 3, 7): "34bd3ed6abf4d2df",
+    ("long", 9, 49): "7b177f7eca4f8833",
 }
 
 

@@ -39,10 +39,11 @@ def nearest_yaw(yaw: float, period: float, preferred: float) -> float:
     return float(yaw + k * period)
 
 
-def rotation_error(world: World, yaw: float) -> np.ndarray:
-    """World-frame axis-angle taking the current eef orientation to upright-with-`yaw`."""
+def rotation_error(world: World, yaw: float, commanded: bool = False) -> np.ndarray:
+    """World-frame axis-angle taking the measured eef orientation (or, with `commanded`, the orientation the env
+    composes rotation actions onto) to upright-with-`yaw`."""
     q_err, q_inv = np.zeros(4), np.zeros(4)
-    mujoco.mju_negQuat(q_inv, world.eef_quat)
+    mujoco.mju_negQuat(q_inv, world.target_quat if commanded else world.eef_quat)
     mujoco.mju_mulQuat(q_err, yaw_quat(yaw), q_inv)
     return quat_to_axis_angle(q_err)
 
@@ -53,7 +54,7 @@ def action_towards(world: World, target: Target) -> np.ndarray:
     dp = (np.asarray(target.pos) - world.eef_pos) / POS_SCALE
     norm = float(np.linalg.norm(dp))
     a[:3] = dp * min(1.0, target.speed / norm) if norm > 1e-9 else 0.0
-    rot = rotation_error(world, target.yaw) / ROT_SCALE
+    rot = rotation_error(world, target.yaw, commanded=True) / ROT_SCALE
     a[3:6] = np.clip(rot, -1.0, 1.0)
     a[6] = target.grip
     return a
