@@ -28,6 +28,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--commit-every", type=int, default=10,
                    help="finalize every N saved episodes: a hard crash loses at most N episodes")
     p.add_argument("--repo-id", default="", help="dataset repo id (default rynn/<suite>)")
+    p.add_argument("--action-noise", type=float, default=0.0, metavar="SIGMA",
+                   help="DART: execute the expert's action plus N(0, SIGMA^2) noise on the motion dimensions and "
+                        "store the clean action as the label (recorded in record_progress.json)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -46,6 +49,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             suite=args.suite, out=args.out, tasks=args.tasks, episodes_per_task=args.episodes_per_task,
             image_size=args.image_size, videos=args.videos, workers=args.workers, resume=args.resume,
             seed=args.seed, commit_every=args.commit_every, repo_id=args.repo_id,
+            action_noise=args.action_noise,
         )
         summary = record(config, progress_bar=not args.quiet)
     except (ValueError, FileExistsError) as exc:

@@ -40,7 +40,7 @@ FPS = 20
 ROBOT_TYPE = "rynn_gripper"
 NOOP_EPS = 1e-4  # an action whose motion part has a smaller norm moves nothing
 # Settings that must match between a recording and its --resume.
-RESUME_KEYS = ("suite", "image_size", "videos", "seed", "repo_id")
+RESUME_KEYS = ("suite", "image_size", "videos", "seed", "repo_id", "action_noise")
 
 
 @dataclass
@@ -58,9 +58,12 @@ class RecordConfig:
     seed: int = 0
     commit_every: int = 10
     repo_id: str = ""
+    action_noise: float = 0.0  # DART: std of the Gaussian noise added to the executed motion (not the label)
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
+        if not (np.isfinite(self.action_noise) and 0.0 <= self.action_noise <= 1.0):
+            raise ValueError(f"expected action_noise in [0, 1], got {self.action_noise!r}")
         self.repo_id = self.repo_id or f"rynn/{self.suite}"
         for name in ("episodes_per_task", "image_size", "workers", "commit_every"):
             if getattr(self, name) < 1:
@@ -119,14 +122,29 @@ def _stack(columns: dict[str, list[np.ndarray]]) -> dict[str, np.ndarray]:
     return {key: np.stack(values) for key, values in columns.items() if values}
 
 
-def rollout_demo(env: Any, expert: Any, suite: str, task: int, init_state: int, seed: int) -> Demo:
-    """Run the expert from `init_state`; keep the non-no-op frames of a successful episode."""
+def noisy_action(action: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
+    """DART: the action to execute, `action` plus N(0, sigma^2) on the motion dimensions (the gripper command is
+    left clean), clipped to [-1, 1]. The dataset stores the clean expert action as the label, so a policy sees
+    the states a slightly wrong policy drifts into, each with the expert's correction."""
+    if sigma <= 0:
+        return action
+    out = action.copy()
+    out[:-1] = np.clip(out[:-1] + rng.normal(0.0, sigma, size=out.shape[0] - 1), -1.0, 1.0)
+    return out.astype(action.dtype)
+
+
+def rollout_demo(env: Any, expert: Any, suite: str, task: int, init_state: int, seed: int,
+                 action_noise: float = 0.0) -> Demo:
+    """Run the expert from `init_state`; keep the non-no-op frames of a successful episode. With `action_noise`
+    the env executes the expert's action plus noise (DART) while the frame keeps the clean action."""
     instruction = str(getattr(env.unwrapped, "instruction", ""))
     demo = Demo(suite, task, init_state, instruction, success=False, steps=0)
     columns: dict[str, list[np.ndarray]] = {k: [] for k in (*map(image_key, VIEWS), OBS_STATE, ACTION)}
     try:
-        obs, _ = env.reset(seed=episode_seed(seed, suite, task, init_state), options={"init_state": init_state})
+        ep_seed = episode_seed(seed, suite, task, init_state)
+        obs, _ = env.reset(seed=ep_seed, options={"init_state": init_state})
         expert.reset()
+        rng = np.random.default_rng([ep_seed, 1])
         baseline, previous = physics_warnings(env), None
         while True:
             action = np.asarray(expert.select_action({**obs, TASK: instruction}), dtype=np.float32)
@@ -138,7 +156,7 @@ def rollout_demo(env: Any, expert: Any, suite: str, task: int, init_state: int, 
                 columns[OBS_STATE].append(np.asarray(obs["state"], dtype=np.float32))
                 columns[ACTION].append(action)
             previous = action
-            obs, _reward, terminated, truncated, info = env.step(action)
+            obs, _reward, terminated, truncated, info = env.step(noisy_action(action, action_noise, rng))
             demo.steps += 1
             if baseline is not None and np.any(physics_warnings(env) > baseline):
                 demo.failure = FAIL_UNSTABLE  # MuJoCo reset a blown-up simulation: not a demonstration to keep
@@ -157,8 +175,10 @@ def rollout_demo(env: Any, expert: Any, suite: str, task: int, init_state: int, 
 class DemoRunner:
     """Rolls demos out one after another, keeping the env and expert while the (suite, task) stays the same."""
 
-    def __init__(self, env_factory: EnvFactory, expert_factory: PolicyFactory, seed: int) -> None:
+    def __init__(self, env_factory: EnvFactory, expert_factory: PolicyFactory, seed: int,
+                 action_noise: float = 0.0) -> None:
         self.env_factory, self.expert_factory, self.seed = env_factory, expert_factory, seed
+        self.action_noise = action_noise
         self._key: tuple[str, int] | None = None
         self._env: Any = None
         self._expert: Any = None
@@ -171,15 +191,15 @@ class DemoRunner:
             self._env = self.env_factory(suite, task)
             self._expert = self.expert_factory(self._env)
             self._key = (suite, task)
-        return rollout_demo(self._env, self._expert, suite, task, init_state, self.seed)
+        return rollout_demo(self._env, self._expert, suite, task, init_state, self.seed, self.action_noise)
 
 
 _RUNNER: DemoRunner | None = None
 
 
-def _init_worker(env_factory: EnvFactory, expert_factory: PolicyFactory, seed: int) -> None:
+def _init_worker(env_factory: EnvFactory, expert_factory: PolicyFactory, seed: int, action_noise: float) -> None:
     global _RUNNER
-    _RUNNER = DemoRunner(env_factory, expert_factory, seed)
+    _RUNNER = DemoRunner(env_factory, expert_factory, seed, action_noise)
     exit_with_parent()
 
 
@@ -194,7 +214,7 @@ def iter_demos(items: Sequence[tuple[str, int, int]], runner: DemoRunner, worker
         yield from map(runner, items)
         return
     context = get_context("spawn")
-    initargs = (runner.env_factory, runner.expert_factory, runner.seed)
+    initargs = (runner.env_factory, runner.expert_factory, runner.seed, runner.action_noise)
     pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker, initargs=initargs)
     pending: deque[Future] = deque()
     try:
@@ -264,7 +284,7 @@ def record(
     """Record the expert's successful demos into `config.out`; returns counts per task and in total."""
     plan = plan if plan is not None else resolve_plan(config)
     runner = DemoRunner(env_factory or SimEnvFactory(config.image_size),
-                        expert_factory or BuiltinPolicyFactory("expert"), config.seed)
+                        expert_factory or BuiltinPolicyFactory("expert"), config.seed, config.action_noise)
     dataset, progress = _open_dataset(config)
     items = [(s, t, i) for s, tasks in plan.items() for t in tasks for i in range(config.episodes_per_task)
              if Progress.key(s, t, i) not in progress.done]

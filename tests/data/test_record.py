@@ -171,3 +171,48 @@ def test_sigterm_finalizes_and_resume_finishes(tmp_path):
     check_recording(out)
     final = Progress.load(out)
     assert len(final.done) == done + 1 and load(out).num_episodes == final.saved_episodes > progress.saved_episodes
+
+
+def test_dart_noise_moves_the_env_but_the_label_is_the_clean_action():
+    """rynn-record --action-noise: the env executes the expert's action plus noise; the frame keeps the clean
+    action the expert chose at that (drifted) state, so the dataset holds corrections."""
+    import rynn.sim as rs
+    from rynn.data.record import noisy_action, rollout_demo
+    from rynn.sim.experts import make_expert
+
+    class Spy:
+        def __init__(self, inner):
+            self.inner, self.chosen = inner, []
+
+        def reset(self):
+            self.inner.reset()
+
+        def select_action(self, obs):
+            a = np.asarray(self.inner.select_action(obs), np.float32)
+            self.chosen.append(a)
+            return a
+
+    class Executed:
+        def __init__(self, env):
+            self.env, self.actions, self.unwrapped = env, [], env.unwrapped
+
+        def reset(self, **kw):
+            return self.env.reset(**kw)
+
+        def step(self, a):
+            self.actions.append(np.asarray(a))
+            return self.env.step(a)
+
+    env = Executed(rs.make_env("spatial", 0, image_size=16))
+    expert = Spy(make_expert(env.unwrapped))
+    demo = rollout_demo(env, expert, "spatial", 0, 0, seed=0, action_noise=0.2)
+    assert demo.success
+    executed, chosen = np.stack(env.actions), np.stack(expert.chosen)
+    assert np.abs(executed[:, :6] - chosen[:, :6]).mean() > 0.05  # noise was executed ...
+    np.testing.assert_array_equal(executed[:, 6], chosen[:, 6])  # ... but never on the gripper
+    kept = [i for i in range(len(chosen)) if not is_noop(chosen[i], chosen[i - 1] if i else None)]
+    np.testing.assert_array_equal(demo.frames[ACTION], chosen[kept])  # the labels are the clean actions
+    rng = np.random.default_rng(0)
+    assert np.array_equal(noisy_action(chosen[0], 0.0, rng), chosen[0])
+    with pytest.raises(ValueError, match="action_noise in"):
+        RecordConfig(suite="spatial", out="x", action_noise=-0.1)
