@@ -23,5 +23,9 @@ text:
   max_tokens: 48
 state_action:
   n_bins: 256
-  stats: minmax
+  # robust range with room outside the demos: a missed grasp (fingers at 0) and tilt corrections get bins
+  stats: quantile
+  quantiles: [0.01, 0.99]
+  margin: 0.25
+  min_span: 0.2
   action_keep_dims: [6]

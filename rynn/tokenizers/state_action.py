@@ -2,6 +2,11 @@
 
 Statistics (min/max or q01/q99, a config choice) are computed from the training data and saved with the
 tokenizer. Dimensions listed in `keep_dims` (the gripper action) are already in [-1, 1] and kept as is.
+
+Demo ranges are narrower than what a policy meets: the fingers never close on nothing in a successful demo, and
+a corrected tilt spans a few hundredths of a radian. `margin` widens each fitted range by that fraction of its
+span on both sides and `min_span` gives every range at least that width (raw units), so that states outside the
+demos (a missed grasp) and corrections land in bins of their own instead of the edge bin.
 """
 
 from __future__ import annotations
@@ -27,6 +32,8 @@ class StateActionConfig:
     n_bins: int = 256
     stats: str = "minmax"  # "minmax" or "quantile" (q01/q99)
     quantiles: tuple[float, float] = (0.01, 0.99)
+    margin: float = 0.0  # widen each fitted [low, high] by margin * span on both sides
+    min_span: float = 0.0  # ... and to at least this width (raw units), centred on the fitted range
     state_keep_dims: tuple[int, ...] = ()
     action_keep_dims: tuple[int, ...] = (6,)  # the gripper: -1 open, +1 closed
 
@@ -38,6 +45,8 @@ class StateActionConfig:
         lo, hi = self.quantiles
         if not 0.0 <= lo < hi <= 1.0:
             raise ValueError(f"quantiles must satisfy 0 <= lo < hi <= 1, got {self.quantiles}")
+        if not (self.margin >= 0 and self.min_span >= 0):
+            raise ValueError(f"margin and min_span must be >= 0, got {self.margin}, {self.min_span}")
 
     def keep_dims(self, kind: str) -> tuple[int, ...]:
         return self.state_keep_dims if kind == "state" else self.action_keep_dims
@@ -81,6 +90,7 @@ class StateActionTokenizer:
                 low, high = x.min(0), x.max(0)
             else:
                 low, high = np.quantile(x, config.quantiles, axis=0)
+            low, high = _widen(low, high, config.margin, config.min_span)  # both kinds of statistics
             keep = np.zeros(x.shape[1], bool)
             for d in config.keep_dims(kind):
                 if not 0 <= d < x.shape[1]:
@@ -184,3 +194,11 @@ class StateActionTokenizer:
         if x.ndim == 0 or x.shape[-1] != self._stats(kind).dim:
             raise ValueError(f"expected {kind} of shape (..., {self._stats(kind).dim}), got {x.shape}")
         return x
+
+
+def _widen(low: np.ndarray, high: np.ndarray, margin: float, min_span: float) -> tuple[np.ndarray, np.ndarray]:
+    """[low, high] widened by margin * span on each side, then to at least `min_span`, keeping the centre."""
+    span = high - low
+    low, high = low - margin * span, high + margin * span
+    extra = np.maximum(min_span - (high - low), 0.0) / 2.0
+    return low - extra, high + extra

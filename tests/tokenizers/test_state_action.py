@@ -86,3 +86,28 @@ def test_bad_input_errors_name_the_value():
         StateActionConfig(stats="mean")
     with pytest.raises(ValueError, match="action_keep_dims entry 9"):
         StateActionTokenizer.fit(np.zeros((2, 8)), np.zeros((2, 7)), StateActionConfig(action_keep_dims=(9,)))
+
+
+def test_a_missed_grasp_and_a_held_block_land_in_different_bins():
+    """Demo fingers are open (0.06 m) or closed on a block (~0.0195 m); closing on nothing reads 0.0. Fitted on
+    demos alone, min/max put both closed readings in the lowest bins; the margin gives the miss a bin of its own
+    and the min_span gives a tiny demo tilt room for corrections."""
+    rng = np.random.default_rng(0)
+    n = 400
+    states = np.zeros((n, 8))
+    states[:, :3] = rng.uniform(-0.3, 0.3, size=(n, 3))
+    states[:, 3:5] = rng.uniform(-0.028, 0.028, size=(n, 2))  # the demos' small tilt
+    states[:, 6:] = np.where(rng.random((n, 1)) < 0.5, 0.06, rng.uniform(0.019, 0.020, (n, 1)))
+    actions = rng.uniform(-1, 1, size=(n, 7))
+    config = StateActionConfig(stats="quantile", margin=0.25, min_span=0.2)
+    tok = StateActionTokenizer.fit(states, actions, config)
+    missed, held = np.zeros(8), np.zeros(8)
+    held[6:] = 0.0195
+    b_missed, b_held = tok.encode("state", missed)[6], tok.encode("state", held)[6]
+    assert b_missed < b_held - 20, (b_missed, b_held)
+    assert tok.clip_counts["state"] == 0  # 0.0 lies inside the widened range, not clipped to the edge
+    tilt = np.zeros(8)
+    tilt[3] = 0.08  # a correction three times the demos' largest tilt still gets a distinct, non-edge bin
+    assert 0 < tok.encode("state", tilt)[3] < tok.n_bins - 1
+    plain = StateActionTokenizer.fit(states, actions, StateActionConfig(stats="minmax"))
+    assert plain.encode("state", missed)[6] == 0 and plain.encode("state", tilt)[3] == plain.n_bins - 1
