@@ -64,10 +64,14 @@ class Collator:
 
 
 class MixedDataset(torch.utils.data.Dataset):
-    """VLA and world-model samples of the given episodes, mixed at `wm_ratio`; item i is fixed by the seed.
+    """VLA and world-model samples of the given episodes, mixed at `wm_ratio`.
 
-    One item per frame of the selected episodes. The kind of item i is drawn once from `seed`; a world-model
-    item anchored at an episode's last frame uses the frame before it (t+1 must exist).
+    Every frame of the selected episodes is a VLA item (items 0..N-1), so that each frame, the rare close and
+    release frames included, teaches the policy once per epoch, as RynnVLA-002's data builder makes both
+    samples from every frame. World-model items (N..N+M-1) are added on top, M = N * wm_ratio / (1 - wm_ratio),
+    so that a uniformly drawn item is a world-model sample with probability `wm_ratio`; at M <= N their anchor
+    frames are a subset drawn from `seed`, and wm_ratio 1 gives world-model items only. A world-model item
+    anchored at an episode's last frame uses the frame before it (t+1 must exist).
     """
 
     def __init__(self, source: LeRobotSource, cache: TokenCache, builder: SampleBuilder,
@@ -85,12 +89,18 @@ class MixedDataset(torch.utils.data.Dataset):
         self.task_strings, self.task_index = source.task_strings, source.task_index
         episodes = list(range(source.num_episodes)) if episodes is None else list(episodes)
         self.episodes = episodes
-        self.rows = source.rows_of_episodes(episodes)  # (N,) anchor frames
-        ep_of_row = np.searchsorted(source.episode_bounds[:, 1], self.rows, side="right")  # episode position
-        self.ep_start = source.episode_bounds[ep_of_row, 0]
-        self.ep_stop = source.episode_bounds[ep_of_row, 1]
-        self.is_wm = np.random.default_rng(seed).random(len(self.rows)) < wm_ratio
-        self.is_wm &= (self.ep_stop - self.ep_start) > 1  # one-frame episodes have no next frame
+        rows = source.rows_of_episodes(episodes)  # (N,) anchor frames
+        ep_of_row = np.searchsorted(source.episode_bounds[:, 1], rows, side="right")  # episode position
+        start, stop = source.episode_bounds[ep_of_row, 0], source.episode_bounds[ep_of_row, 1]
+        wm_rows = np.flatnonzero((stop - start) > 1)  # one-frame episodes have no next frame
+        n_vla = 0 if wm_ratio == 1.0 else len(rows)
+        n_wm = len(wm_rows) if wm_ratio == 1.0 else int(round(len(rows) * wm_ratio / (1.0 - wm_ratio)))
+        n_wm = n_wm if len(wm_rows) else 0
+        order = np.arange(len(wm_rows)) if n_wm >= len(wm_rows) else np.random.default_rng(seed).permutation(
+            len(wm_rows))
+        item_rows = np.concatenate([np.arange(n_vla), wm_rows[np.resize(order, n_wm)]]).astype(np.int64)  # (items,)
+        self.rows, self.ep_start, self.ep_stop = rows[item_rows], start[item_rows], stop[item_rows]
+        self.is_wm = np.arange(len(item_rows)) >= n_vla  # (items,)
 
     def __len__(self) -> int:
         return int(len(self.rows))

@@ -28,16 +28,31 @@ def test_split_is_seeded_disjoint_and_complete():
 
 
 def test_mixed_dataset_is_deterministic_and_mixes_at_the_ratio(synthetic_source, token_cache, builder):
+    n = synthetic_source.num_frames
     a = MixedDataset(synthetic_source, token_cache, builder, wm_ratio=0.5, seed=0)
     b = MixedDataset(synthetic_source, token_cache, builder, wm_ratio=0.5, seed=0)
-    assert len(a) == synthetic_source.num_frames
+    assert len(a) == 2 * n  # every frame as a VLA item, and as many world-model items
     for i in (0, 7, len(a) - 1):
         assert np.array_equal(a[i].input_ids, b[i].input_ids) and a[i].kind == b[i].kind
-    assert 0.25 < (a.kinds() == KIND_WM).mean() < 0.75
+    assert (a.kinds() == KIND_WM).mean() == 0.5
     assert (MixedDataset(synthetic_source, token_cache, builder, wm_ratio=0.0).kinds() == KIND_VLA).all()
     assert (MixedDataset(synthetic_source, token_cache, builder, wm_ratio=1.0).kinds() == KIND_WM).all()
-    c = MixedDataset(synthetic_source, token_cache, builder, wm_ratio=0.5, seed=1)
-    assert not np.array_equal(a.kinds(), c.kinds())
+    quarter = MixedDataset(synthetic_source, token_cache, builder, wm_ratio=0.25, seed=0)
+    assert len(quarter) == n + round(n / 3) and abs((quarter.kinds() == KIND_WM).mean() - 0.25) < 0.02
+    other = MixedDataset(synthetic_source, token_cache, builder, wm_ratio=0.25, seed=1)
+    assert not np.array_equal(quarter.rows, other.rows)  # the seed picks which frames anchor world-model items
+
+
+def test_every_training_frame_is_a_vla_sample_each_epoch(synthetic_source, token_cache, builder):
+    """The old split fixed each frame's kind once per run, so at wm_ratio 0.5 half the frames never taught the
+    policy. Over two epochs of the training sampler every frame must be a VLA sample at least once."""
+    from rynn.train import StepBatches
+
+    ds = MixedDataset(synthetic_source, token_cache, builder, wm_ratio=0.5, seed=0)
+    sampler = StepBatches(len(ds), batch_size=4, seed=0, start=0, rank=0, world=1)
+    seen = [i for g in range(2 * len(ds) // 4) for i in sampler.batch(g)]
+    vla_rows = {int(ds.rows[i]) for i in seen if not ds.is_wm[i]}
+    assert vla_rows == set(synthetic_source.rows_of_episodes(range(synthetic_source.num_episodes)).tolist())
 
 
 def test_items_read_the_right_frames_and_pad_at_episode_edges(synthetic_source, token_cache, builder):
