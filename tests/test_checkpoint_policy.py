@@ -71,9 +71,10 @@ def test_eval_on_a_checkpoint_writes_reports_and_video(checkpoint, tmp_path):
 
     out = tmp_path / "eval"
     config = EvalConfig(policy=str(checkpoint), out=out, suite="spatial", tasks=(0,), episodes=1, video=1,
-                        image_size=64, policy_options={"mode": "continuous", "device": "cpu"})
+                        policy_options={"mode": "continuous", "device": "cpu"})
     summary = evaluate(config, progress=False)
     results = json.loads((out / RESULTS_JSON).read_text())
+    assert results["config"]["image_size"] == TINY_SPEC.image_size  # the size the checkpoint was trained on
     assert (out / RESULTS_MD).read_text().strip() and (out / SUCCESS_PNG).stat().st_size > 0
     assert len(list((out / VIDEOS_DIR).glob("*.mp4"))) == 1
     steps = sum(e["steps"] for e in results["episodes"]) if "episodes" in results else None
@@ -81,3 +82,17 @@ def test_eval_on_a_checkpoint_writes_reports_and_video(checkpoint, tmp_path):
     assert 0 < lat["per_chunk"]["n"] < lat["per_action"]["n"]  # the chunk counter reached the harness
     if steps is not None:
         assert lat["per_action"]["n"] == steps and lat["per_chunk"]["n"] == -(-steps // TINY_SPEC.chunk_size)
+
+
+def test_eval_renders_at_the_checkpoints_size_and_refuses_another(checkpoint, tmp_path):
+    """v0 rendered at --image-size 128 whatever the checkpoint was trained on (a silent mismatch)."""
+    from rynn.eval.checkpoint_policy import trained_image_size
+    from rynn.eval.evaluate import EvalConfig, evaluate, render_size
+
+    assert trained_image_size(checkpoint) == TINY_SPEC.image_size
+    assert render_size(None, TINY_SPEC.image_size, "ckpt") == TINY_SPEC.image_size
+    assert render_size(None, None, "expert") == 128 and render_size(48, None, "expert") == 48
+    config = EvalConfig(policy=str(checkpoint), out=tmp_path / "e", suite="spatial", tasks=(0,), episodes=1,
+                        image_size=128, policy_options={"device": "cpu"})
+    with pytest.raises(ValueError, match=f"does not match the {TINY_SPEC.image_size} px images"):
+        evaluate(config, progress=False)

@@ -47,7 +47,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=7)
     p.add_argument("--workers", type=int, default=1, help="spawned worker processes")
     p.add_argument("--video", type=int, default=0, help="film the first N episodes of every task (mp4)")
-    p.add_argument("--image-size", type=int, default=128)
+    p.add_argument("--image-size", type=int, default=None,
+                   help="render size (default: the size a checkpoint was trained on; 128 for the built-ins)")
     p.add_argument("--render", action=argparse.BooleanOptionalAction, default=None,
                    help="render the cameras (default: only for videos and checkpoint policies)")
     p.add_argument("--mode", default=None, help="passed to the checkpoint loader (e.g. continuous | discrete)")

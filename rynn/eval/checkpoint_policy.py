@@ -56,6 +56,7 @@ class CheckpointPolicyFactory:
 
     folder: str
     options: tuple[tuple[str, Any], ...] = ()
+    image_size: int | None = None  # the render size the checkpoint's VQ was trained on
 
     def __call__(self, env: gym.Env | None = None) -> Any:
         from rynn.policy import PolicyConfig, RynnPolicy
@@ -97,7 +98,19 @@ def checkpoint_loader(path: Path, options: Mapping[str, Any]) -> CheckpointPolic
     config = PolicyConfig(**{k: v for k, v in opts if k not in ("device", "threads")})
     if config.mode == "continuous" and not RynnConfig.from_json(path / CONFIG_FILE).head.enabled:
         raise ValueError(f"{path} has no continuous action head: use --mode discrete")
-    return CheckpointPolicyFactory(str(path.resolve()), opts)
+    return CheckpointPolicyFactory(str(path.resolve()), opts, trained_image_size(path))
+
+
+def trained_image_size(folder: Path) -> int | None:
+    """The image size of a checkpoint's VQ tokenizer (tokenizers/vq/config.json), or None without one."""
+    import json
+
+    from rynn.model.pretrained import TOKENIZERS_DIR
+    from rynn.tokenizers.tokenizer_set import VQ_DIR
+    from rynn.tokenizers.vq import CONFIG_FILE as VQ_CONFIG
+
+    path = Path(folder) / TOKENIZERS_DIR / VQ_DIR / VQ_CONFIG
+    return int(json.loads(path.read_text())["image_size"]) if path.is_file() else None
 
 
 register_policy_loader(checkpoint_loader)

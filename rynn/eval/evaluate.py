@@ -15,6 +15,7 @@ from rynn.eval.policies import BUILTIN_POLICIES, PolicyFactory, resolve_policy
 from rynn.eval.report import VIDEOS_DIR, markdown_table, summarize, write_reports
 
 ALL_SUITES = "all"
+DEFAULT_IMAGE_SIZE = 128  # render size for policies that do not say what they were trained on
 
 
 @dataclass
@@ -30,15 +31,17 @@ class EvalConfig:
     seed: int = 7
     workers: int = 1
     video: int = 0
-    image_size: int = 128
+    image_size: int | None = None  # None: the size a checkpoint was trained on, else DEFAULT_IMAGE_SIZE
     policy_options: dict[str, Any] = field(default_factory=dict)
     render: bool | None = None  # None: render only when needed (videos, or a policy that is not a built-in)
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
-        for name in ("episodes", "workers", "image_size"):
+        for name in ("episodes", "workers"):
             if getattr(self, name) < 1:
                 raise ValueError(f"expected {name} >= 1, got {getattr(self, name)}")
+        if self.image_size is not None and self.image_size < 1:
+            raise ValueError(f"expected image_size >= 1, got {self.image_size}")
         if self.render is False and self.video > 0:
             raise ValueError(f"videos need rendering: got render=False with video={self.video}")
         if self.video < 0:
@@ -116,6 +119,17 @@ def check_episodes(episodes: int, first_init_state: int = 0) -> None:
                          f"got {first_init_state} + {episodes}")
 
 
+def render_size(asked: int | None, trained: int | None, policy: str) -> int:
+    """The render size of an evaluation: the one the policy was trained on, unless the user asked for another
+    (a mismatch would feed the policy frames its tokenizer never saw, and fail silently)."""
+    if trained is None:
+        return asked or DEFAULT_IMAGE_SIZE
+    if asked is not None and asked != trained:
+        raise ValueError(f"--image-size {asked} does not match the {trained} px images that {policy} was trained "
+                         f"on; leave --image-size out to use {trained}")
+    return trained
+
+
 def evaluate(
     config: EvalConfig,
     policy_factory: PolicyFactory | None = None,
@@ -126,6 +140,7 @@ def evaluate(
     check_episodes(config.episodes, config.first_init_state)
     plan = resolve_suites(config.suite, config.tasks)
     policy_factory = policy_factory or resolve_policy(config.policy, config.policy_options)
+    config.image_size = render_size(config.image_size, getattr(policy_factory, "image_size", None), config.policy)
     env_factory = env_factory or SimEnvFactory(config.image_size, render=config.needs_images)
     specs = plan_episodes(plan, config.episodes, config.video, config.out, config.first_init_state)
     results = run_episodes(specs, policy_factory, env_factory, config.seed, config.workers, progress)
