@@ -71,6 +71,7 @@ class CachedDecoder:
         params = inspect.signature(self.decoder.forward).parameters
         self._cache_kw = "cache" if "cache" in params else "past_key_values"
         self.cache = DynamicCache(config=model.backbone.config)
+        self.k_ids = torch.zeros(batch_size, 0, dtype=torch.long, device=device)  # (B, L)
         self.k_pos = torch.zeros(batch_size, 0, dtype=torch.long, device=device)  # (B, L)
         self.k_seg = torch.zeros(batch_size, 0, dtype=torch.long, device=device)  # (B, L)
         self.passes = 0
@@ -84,12 +85,14 @@ class CachedDecoder:
         """Run q new tokens ids/pos/seg (B, q) through the backbone; returns their last hidden states (B, q, D)."""
         b, q = ids.shape
         q_index = (self.length + torch.arange(q, device=self.device)).expand(b, q)  # (B, q)
+        embeds = self.model.embed(ids, pos, self.k_ids, self.k_pos)  # (B, q, D)
+        self.k_ids = torch.cat([self.k_ids, ids], dim=1)  # (B, L + q)
         self.k_pos = torch.cat([self.k_pos, pos], dim=1)  # (B, L + q)
         self.k_seg = torch.cat([self.k_seg, seg], dim=1)  # (B, L + q)
         mask = query_mask(pos, seg, q_index, self.k_pos, self.k_seg, compute_dtype(self.model, self.device),
                           self.model.config.action_attention)
         out = self.decoder(
-            input_ids=ids, attention_mask=mask, position_ids=pos, use_cache=True, **{self._cache_kw: self.cache}
+            inputs_embeds=embeds, attention_mask=mask, position_ids=pos, use_cache=True, **{self._cache_kw: self.cache}
         )
         self.passes += 1
         return out.last_hidden_state  # (B, q, D)

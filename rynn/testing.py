@@ -18,7 +18,8 @@ import torch
 
 from rynn.constants import ACTION_DIM, STATE_DIM, VIEWS
 from rynn.data.synthetic import SYNTHETIC_TASKS
-from rynn.model.config import BackboneConfig, ContinuousHeadConfig, RynnConfig
+from rynn.model.config import BackboneConfig, ContinuousHeadConfig, ImageEmbedConfig, RynnConfig
+from rynn.model.image_embed import codebook_vectors, with_tokenizer_layout
 from rynn.model.rynn_model import RynnModel
 from rynn.tokenizers import (
     StateActionConfig, StateActionTokenizer, TextConfig, TextTokenizer, TokenizerSet, VQConfig, VQTokenizer,
@@ -44,6 +45,7 @@ class TinySpec:
     backbone_kind: str = "llama"  # or "chameleon"
     attn_implementation: str = "sdpa"  # or "eager"
     seed: int = 0
+    image_embed: tuple[str, ...] = ()  # any of "codebook", "pos2d" (rynn/model/image_embed.py)
     extra_texts: tuple[str, ...] = field(default_factory=tuple)
 
 
@@ -71,7 +73,7 @@ def tiny_tokenizers(spec: TinySpec) -> TokenizerSet:
 
 def tiny_config(spec: TinySpec, tokenizers: TokenizerSet) -> RynnConfig:
     """The RynnConfig of a tiny model over `tokenizers`' vocabulary."""
-    return RynnConfig(
+    config = RynnConfig(
         chunk_size=spec.chunk_size,
         history=spec.history,
         views=spec.views,
@@ -79,7 +81,9 @@ def tiny_config(spec: TinySpec, tokenizers: TokenizerSet) -> RynnConfig:
                                 num_heads=spec.num_heads, intermediate_size=spec.intermediate_size,
                                 attn_implementation=spec.attn_implementation),
         head=ContinuousHeadConfig(hidden_size=spec.head_hidden, num_layers=1, num_heads=4),
+        image_embed=ImageEmbedConfig(codebook="codebook" in spec.image_embed, pos2d="pos2d" in spec.image_embed),
     ).with_vocab(len(tokenizers.vocab), tokenizers.fingerprint())
+    return with_tokenizer_layout(config, tokenizers)
 
 
 def build_tiny_checkpoint(folder: str | Path, spec: TinySpec | None = None) -> Path:
@@ -88,6 +92,7 @@ def build_tiny_checkpoint(folder: str | Path, spec: TinySpec | None = None) -> P
     tokenizers = tiny_tokenizers(spec)
     torch.manual_seed(spec.seed)
     model = RynnModel(tiny_config(spec, tokenizers))
+    model.set_codebook(codebook_vectors(tokenizers.vq))
     return model.save_pretrained(folder, tokenizers)
 
 

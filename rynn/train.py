@@ -32,6 +32,7 @@ from rynn.config import ConfigError, load_config
 from rynn.constants import SEG_PAD
 from rynn.model import checkpoints as ckpt
 from rynn.model.config import RynnConfig
+from rynn.model.image_embed import codebook_vectors, with_tokenizer_layout
 from rynn.model.rynn_model import RynnModel
 
 
@@ -236,8 +237,10 @@ def setup(recipe: Recipe) -> Run:
     set_seed(cfg.seed)
     data = build_training_data(recipe.data, recipe.model, cfg.seed, acc)
     recipe.model = recipe.model.with_vocab(len(data.tokenizers.vocab), data.tokenizers.fingerprint())
+    recipe.model = with_tokenizer_layout(recipe.model, data.tokenizers)
     set_seed(cfg.seed)  # the same initial weights however much randomness building the data used
     model = RynnModel(recipe.model)
+    model.set_codebook(codebook_vectors(data.tokenizers.vq))
     optimizer = build_optimizer(model, cfg)
     scheduler = get_cosine_with_min_lr_schedule_with_warmup(
         optimizer, cfg.warmup_steps, cfg.steps, min_lr_rate=cfg.min_lr_ratio

@@ -98,6 +98,38 @@ class LossConfig:
 
 
 @dataclass
+class ImageEmbedConfig:
+    """What image tokens' input embeddings hold besides their token embedding (rynn/model/image_embed.py).
+
+    codebook: a learned projection of the frozen VQ codebook vector of the code; pos2d: row and column
+    embeddings of the code's place in the grid. The remaining fields are filled from the tokenizer set when a
+    run is set up (`with_image_layout`): the VQ code size and grid, the image id range and the boi id.
+    """
+
+    codebook: bool = False
+    pos2d: bool = False
+    code_dim: int = 0
+    grid: int = 0
+    image_range: tuple[int, int] = (0, 0)
+    boi_id: int | None = None
+
+    def __post_init__(self) -> None:
+        self.image_range = tuple(self.image_range)
+        _check(len(self.image_range) == 2, f"image_embed.image_range must be (start, stop), got {self.image_range}")
+
+    @property
+    def enabled(self) -> bool:
+        return self.codebook or self.pos2d
+
+    def check_filled(self) -> None:
+        """A model with image terms needs the tokenizer layout (filled at set-up)."""
+        start, stop = self.image_range
+        _check(not self.enabled or (stop > start and self.boi_id is not None and self.grid > 0
+                                    and (self.code_dim > 0 or not self.codebook)),
+               f"image_embed is enabled but its tokenizer layout is not filled in: {self}")
+
+
+@dataclass
 class RynnConfig:
     """Everything needed to rebuild a RynnModel; saved as config.json beside model.safetensors.
 
@@ -116,6 +148,7 @@ class RynnConfig:
     backbone: BackboneConfig = field(default_factory=BackboneConfig)
     head: ContinuousHeadConfig = field(default_factory=ContinuousHeadConfig)
     loss: LossConfig = field(default_factory=LossConfig)
+    image_embed: ImageEmbedConfig = field(default_factory=ImageEmbedConfig)
     tokenizer_fingerprint: str = ""  # TokenizerSet.fingerprint() of the tokenizers this model was built for
 
     def __post_init__(self) -> None:
@@ -130,6 +163,12 @@ class RynnConfig:
     def with_vocab(self, vocab_size: int, fingerprint: str = "") -> RynnConfig:
         """A copy with the vocabulary size (and tokenizer fingerprint) filled in."""
         return dataclasses.replace(self, vocab_size=vocab_size, tokenizer_fingerprint=fingerprint)
+
+    def with_image_layout(self, code_dim: int, grid: int, image_range: tuple[int, int], boi_id: int) -> RynnConfig:
+        """A copy whose image_embed knows the tokenizers' code size, grid, image id range and boi id."""
+        emb = dataclasses.replace(self.image_embed, code_dim=code_dim, grid=grid, image_range=tuple(image_range),
+                                  boi_id=boi_id)
+        return dataclasses.replace(self, image_embed=emb)
 
     def to_dict(self) -> dict[str, Any]:
         return to_dict(self)

@@ -18,6 +18,7 @@ from rynn.constants import IGNORE_INDEX, KIND_VLA, SEG_PROMPT
 from rynn.model import backbone as bb
 from rynn.model.config import RynnConfig
 from rynn.model.continuous_head import ContinuousActionHead
+from rynn.model.image_embed import ImageEmbedding, image_grid_index
 from rynn.model.losses import check_batch, l1_loss, token_losses
 from rynn.model.mask import build_attention_mask
 
@@ -36,6 +37,10 @@ class RynnModel(nn.Module):
         if config.backbone.gradient_checkpointing:
             self.backbone.gradient_checkpointing_enable()
         d_model = self.backbone.config.hidden_size
+        config.image_embed.check_filled()
+        init_std = float(getattr(self.backbone.config, "initializer_range", 0.02))
+        self.image_embed = (ImageEmbedding(config.image_embed, d_model, init_std) if config.image_embed.enabled
+                            else None)
         self.action_head = (
             ContinuousActionHead(config.head, d_model, config.chunk_size, config.action_dim)
             if config.head.enabled
@@ -52,10 +57,31 @@ class RynnModel(nn.Module):
         return build_attention_mask(segment_ids, self._compute_dtype(segment_ids.device),
                                     self.config.action_attention)
 
+    def embed(self, ids: torch.Tensor, pos: torch.Tensor | None = None, past_ids: torch.Tensor | None = None,
+              past_pos: torch.Tensor | None = None) -> torch.Tensor:
+        """Input embeddings (B, q, D) of tokens ids (B, q) at positions pos (default 0..q-1); with a KV cache,
+        past_ids/past_pos (B, L) are the tokens already fed (an image token's grid place can depend on them)."""
+        emb = self.backbone.get_input_embeddings()(ids)  # (B, q, D)
+        if self.image_embed is None:
+            return emb
+        if pos is None:
+            pos = torch.arange(ids.shape[1], device=ids.device).expand_as(ids)
+        all_ids, all_pos = ids, pos
+        if past_ids is not None and past_ids.shape[1]:
+            all_ids, all_pos = torch.cat([past_ids, ids], dim=1), torch.cat([past_pos, pos], dim=1)
+        grid = image_grid_index(all_ids, all_pos, self.config.image_embed.boi_id)[:, -ids.shape[1]:]  # (B, q)
+        return self.image_embed(ids, emb, grid)
+
+    @torch.no_grad()
+    def set_codebook(self, vectors: torch.Tensor) -> None:
+        """Give the image embedding the VQ's code vectors (n_codes, code_dim); a no-op without `codebook`."""
+        if self.image_embed is not None and self.config.image_embed.codebook:
+            self.image_embed.set_codebook(vectors)
+
     def hidden_states(self, input_ids: torch.Tensor, segment_ids: torch.Tensor) -> torch.Tensor:
         """Last-layer hidden states (B, T, D) of the backbone under the action-attention mask."""
         out = self.backbone.get_decoder()(
-            input_ids=input_ids, attention_mask=self.attention_mask(segment_ids), use_cache=False
+            inputs_embeds=self.embed(input_ids), attention_mask=self.attention_mask(segment_ids), use_cache=False
         )
         return out.last_hidden_state  # (B, T, D)
 
