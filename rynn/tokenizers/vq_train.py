@@ -30,6 +30,8 @@ class VQTrainConfig:
     lr: float = 1e-3
     warmup_steps: int = 50
     recon_loss: str = "l1"  # "l1", "l2" or "l1+l2"
+    fg_weight: float = 0.0  # extra loss weight on foreground pixels (those far from the frame's median colour)
+    fg_threshold: float = 0.2  # colour distance (images in [-1, 1]) past which a pixel counts as foreground
     use_discriminator: bool = False
     disc_weight: float = 0.1
     disc_start: int = 1000
@@ -46,6 +48,8 @@ class VQTrainConfig:
             raise ValueError(f"steps, batch_size and lr must be positive, got {self.steps}, {self.batch_size}, {self.lr}")
         if not 0.0 <= self.val_fraction < 1.0:
             raise ValueError(f"val_fraction must be in [0, 1), got {self.val_fraction}")
+        if self.fg_weight < 0 or self.fg_threshold <= 0:
+            raise ValueError(f"fg_weight must be >= 0 and fg_threshold > 0, got {self.fg_weight}, {self.fg_threshold}")
 
 
 def resolve_device(name: str) -> torch.device:
@@ -62,12 +66,26 @@ def load_frames(source: LeRobotSource, rows: np.ndarray, size: int, max_frames: 
     return np.concatenate(out) if out else np.zeros((0, size, size, 3), np.uint8)
 
 
-def recon_loss(x_hat: torch.Tensor, x: torch.Tensor, kind: str) -> torch.Tensor:
+def foreground_mask(x: torch.Tensor, threshold: float) -> torch.Tensor:
+    """(B, 1, H, W) float: 1 where a pixel's colour is farther than `threshold` from its frame's median colour.
+
+    The table fills most of every frame, so its colour is the median; the objects, which are a few pixels of a
+    64-px frame and what the policy must see, are far from it. No segmentation is needed, so any dataset works.
+    """
+    median = x.flatten(2).median(dim=2).values[:, :, None, None]  # (B, 3, 1, 1)
+    return ((x - median).norm(dim=1, keepdim=True) > threshold).float()  # (B, 1, H, W)
+
+
+def recon_loss(x_hat: torch.Tensor, x: torch.Tensor, kind: str, fg_weight: float = 0.0,
+               fg_threshold: float = 0.2) -> torch.Tensor:
+    """L1 and/or L2 reconstruction loss; with fg_weight, foreground pixels weigh 1 + fg_weight (mean-normalised)."""
+    w = 1.0 + fg_weight * foreground_mask(x, fg_threshold) if fg_weight > 0 else torch.ones_like(x[:, :1])
+    w = w / w.mean()  # (B, 1, H, W): the loss keeps its scale, only where it looks moves
     loss = x.new_zeros(())
     if "l1" in kind:
-        loss = loss + F.l1_loss(x_hat, x)
+        loss = loss + (w * (x_hat - x).abs()).mean()
     if "l2" in kind:
-        loss = loss + F.mse_loss(x_hat, x)
+        loss = loss + (w * (x_hat - x) ** 2).mean()
     return loss
 
 
@@ -102,7 +120,7 @@ def train_vq(vq_config: VQConfig, cfg: VQTrainConfig, frames: np.ndarray, progre
     for step in bar:
         x = to_float(data[torch.randint(0, len(data), (cfg.batch_size,), generator=gen)], device)
         x_hat, _, vq_loss = vq(x)
-        rec = recon_loss(x_hat, x, cfg.recon_loss)
+        rec = recon_loss(x_hat, x, cfg.recon_loss, cfg.fg_weight, cfg.fg_threshold)
         loss = rec + vq_loss
         use_gan = disc is not None and step >= cfg.disc_start
         if use_gan:

@@ -39,3 +39,25 @@ def test_bad_train_inputs():
         train_vq(SMALL, VQTrainConfig(steps=1), np.zeros((4, 64, 64, 3), np.uint8), progress=False)
     with pytest.raises(ValueError, match="recon_loss must be"):
         VQTrainConfig(recon_loss="lpips")
+
+
+def test_foreground_weight_moves_the_loss_onto_the_objects():
+    """A 3-px block on a table frame: with fg_weight the same error costs more on the block than on the table."""
+    import torch
+
+    from rynn.tokenizers.vq_train import foreground_mask, recon_loss
+
+    x = torch.zeros(1, 3, 16, 16)
+    x[:, 0], x[:, 1], x[:, 2] = 0.2, 0.0, -0.3  # brown table
+    x[:, :, 5:8, 5:8] = torch.tensor([0.9, -0.8, -0.8])[:, None, None]  # red block
+    mask = foreground_mask(x, 0.2)
+    assert mask.sum() == 9 and mask[0, 0, 5:8, 5:8].all()
+    on_block, on_table = x.clone(), x.clone()
+    on_block[:, :, 6, 6] += 0.5
+    on_table[:, :, 12, 12] += 0.5
+    plain = recon_loss(on_block, x, "l1"), recon_loss(on_table, x, "l1")
+    assert torch.isclose(plain[0], plain[1])
+    weighted = recon_loss(on_block, x, "l1", fg_weight=4.0), recon_loss(on_table, x, "l1", fg_weight=4.0)
+    assert weighted[0] > 3 * weighted[1]
+    assert torch.isclose(recon_loss(on_table, x, "l1+l2", fg_weight=0.0),
+                         torch.nn.functional.l1_loss(on_table, x) + torch.nn.functional.mse_loss(on_table, x))
