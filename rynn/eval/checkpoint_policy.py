@@ -34,8 +34,16 @@ def option_keys() -> tuple[str, ...]:
 
 
 def is_model_folder(path: Path) -> bool:
-    """Whether `path` holds a saved RynnModel."""
-    return (path / CONFIG_FILE).is_file() and (path / WEIGHTS_FILE).is_file()
+    """Whether `path` holds a saved RynnModel (a LeRobot policy folder also has config.json and
+    model.safetensors, but its config names a policy `type`, which a RynnConfig never has)."""
+    if not ((path / CONFIG_FILE).is_file() and (path / WEIGHTS_FILE).is_file()):
+        return False
+    import json
+
+    try:
+        return "type" not in json.loads((path / CONFIG_FILE).read_text())
+    except (ValueError, OSError):
+        return True  # a broken config is still ours to report
 
 
 @lru_cache(maxsize=4)

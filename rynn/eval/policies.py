@@ -29,8 +29,9 @@ CHUNK_COUNTER_ATTR = "num_chunks_predicted"
 SEED_METHOD = "seed"
 BUILTIN_POLICIES = ("expert", "random", "noop")
 # Modules imported lazily when `--policy` names a folder and no loader is registered yet; importing one is expected
-# to call `register_policy_loader`.
-CHECKPOINT_LOADER_MODULES = ("rynn.policy",)
+# to call `register_policy_loader`. LeRobot's comes first: a LeRobot policy folder also holds config.json and
+# model.safetensors, which the rynn loader would take for its own.
+CHECKPOINT_LOADER_MODULES = ("rynn.integrations.lerobot.policy_loader", "rynn.policy")
 
 GRIPPER_OPEN = -1.0
 
