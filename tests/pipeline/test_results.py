@@ -128,7 +128,17 @@ def test_rynn_pipeline_runs_the_results_stage(tmp_path, capsys):
     assert "results.md" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("recipe", ["recipes/results.yaml", "recipes/results-suites.yaml"])
+def test_ladder_rungs_differ_in_their_lever():
+    """Each rung of recipes/ladder.yaml is the one before it plus its lever (docs/RESULTS.md)."""
+    p = load_pipeline("recipes/ladder.yaml")
+    runs = {s.name.removeprefix("train_"): [p.fill(a) for a in s.run] for s in p.stages if s.name.startswith("train_")}
+    changed = sorted(set(runs["v1_img"]) ^ set(runs["v1"]))
+    assert changed == ["model.image_embed.codebook=false", "model.image_embed.codebook=true",
+                       "model.image_embed.pos2d=false", "model.image_embed.pos2d=true", "name=v1", "name=v1_img"]
+    assert p.stages[-1].builtin == "results"
+
+
+@pytest.mark.parametrize("recipe", ["recipes/results.yaml", "recipes/results-suites.yaml", "recipes/ladder.yaml"])
 def test_every_evaluation_uses_a_trained_run_and_writes_under_its_own_name(recipe):
     p = load_pipeline(recipe)
     trained = {a.removeprefix("name=") for s in p.stages if s.run[:2] == ["accelerate", "launch"]

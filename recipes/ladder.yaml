@@ -1,0 +1,82 @@
+# The ladder of issue "a policy that succeeds" (docs/RESULTS.md, section 0): levers of the token pipeline measured
+# one on top of the other on the spatial suite (v1), at an equal training budget, on held-out init states 40-49.
+#   rynn-pipeline recipes/ladder.yaml
+#   rynn-pipeline recipes/ladder.yaml --only train_v1,train_v1_img       (the two rungs as parallel processes;
+#       run with OMP_NUM_THREADS=1 each, so that they share the 2 cores equally)
+# Rungs:
+#   v1       the v1 suite (no tilt ratchet, reframed camera, gripper start that hides nothing), robust state/action
+#            bins, every frame a VLA sample each epoch
+#   v1_img   v1 + image tokens that embed their VQ codebook vector and their 2-D grid place
+title: "rynn ladder on the {suite} suite"
+out: runs/ladder
+vars:
+  suite: spatial
+  tasks: "0,1,2,3,4,5,6,7,8,9"
+  episodes_per_task: 40          # expert demos per task: init states 0..39
+  image_size: 64
+  workers: 2
+  tokenizer_config: tokenizers/tiny.yaml
+  tokenizer_overrides: "vq_train.steps=600"
+  recipe: recipes/tiny-cpu.yaml
+  accelerate_config: recipes/accelerate/cpu.yaml
+  steps: 1100
+  fg_weight: 4.0                 # VQ lever: extra loss weight of foreground (object) pixels
+  dart_sigma: 0.2                # DART: noise on the executed motion of the recorded demos (labels stay clean)
+  first_heldout: 40
+  heldout_episodes: 10
+  eval_seed: 7
+stages:
+  - name: record
+    run: [rynn-record, --suite, "{suite}", --tasks, "{tasks}", --episodes-per-task, "{episodes_per_task}",
+          --image-size, "{image_size}", --workers, "{workers}", --out, "{out}/data/{suite}"]
+    resume: [--resume]
+    outputs: ["{out}/data/{suite}"]
+  - name: tokenizers
+    run: [rynn-tokenizer, build, --config, "{tokenizer_config}", --dataset, "{out}/data/{suite}",
+          --out, "{out}/tokenizers", "{tokenizer_overrides}"]
+    outputs: ["{out}/tokenizers/vocab.json"]
+  - name: pretokenize
+    run: [rynn-tokenize, --dataset, "{out}/data/{suite}", --tokenizers, "{out}/tokenizers",
+          --out, "{out}/cache/{suite}", --overwrite]
+    outputs: ["{out}/cache/{suite}"]
+  - name: record_dart
+    run: [rynn-record, --suite, "{suite}", --tasks, "{tasks}", --episodes-per-task, "{episodes_per_task}",
+          --image-size, "{image_size}", --workers, "{workers}", --action-noise, "{dart_sigma}",
+          --out, "{out}/data/{suite}_dart"]
+    resume: [--resume]
+    outputs: ["{out}/data/{suite}_dart"]
+  - name: train_v1
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=v1,
+          "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
+          "data.cache_dir={out}/cache", "train.steps={steps}", "train.eval_every=100", "train.save_every=200",
+          "model.image_embed.codebook=false", "model.image_embed.pos2d=false"]
+    outputs: ["{out}/v1/checkpoints/last"]
+  - name: train_v1_img
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=v1_img,
+          "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
+          "data.cache_dir={out}/cache", "train.steps={steps}", "train.eval_every=100", "train.save_every=200",
+          "model.image_embed.codebook=true", "model.image_embed.pos2d=true"]
+    outputs: ["{out}/v1_img/checkpoints/last"]
+  - name: "eval_{name}"
+    foreach: [{name: [expert, random]}]
+    run: [rynn-eval, --policy, "{name}", --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}",
+          --first-init-state, "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}",
+          --image-size, "{image_size}", --out, "{out}/eval/{name}"]
+    outputs: ["{out}/eval/{name}/results.json"]
+  - name: "eval_{run}_{mode}"
+    foreach: [{run: [v1, v1_img], mode: [continuous, discrete]}]
+    run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, "{mode}", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_{mode}"]
+    outputs: ["{out}/eval/{run}_{mode}/results.json"]
+  # The VQ lever: a foreground-weighted reconstruction loss (object pixels weigh 1 + fg_weight), then the best rung
+  # on its codes.
+  - name: tokenizers_fg
+    run: [rynn-tokenizer, build, --config, "{tokenizer_config}", --dataset, "{out}/data/{suite}",
+          --out, "{out}/tokenizers_fg", "{tokenizer_overrides}", "vq_train.fg_weight={fg_weight}"]
+    outputs: ["{out}/tokenizers_fg/vocab.json"]
+  - name: results
+    builtin: results
+    args:
+      out: "{out}"
+    outputs: ["{out}/results.md"]
