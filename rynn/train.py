@@ -52,6 +52,8 @@ class DataConfig:
     use_state: bool = True
     max_text_tokens: int = 48
     num_workers: int = 0
+    shifts: int = 0  # augmentation: cache this many shifted encodings per frame and train on all of them
+    shift_px: int = 4  # largest shift (px, both axes) of a shifted encoding
 
     def __post_init__(self) -> None:
         self.datasets = tuple(self.datasets)
@@ -91,9 +93,10 @@ def build_training_data(cfg: DataConfig, model: RynnConfig, seed: int, acc: Acce
         source = LeRobotSource(root, views=model.views)
         cache_dir = Path(cfg.cache_dir) / Path(root).name
         with acc.main_process_first():
-            cache = build_cache(source, tokenizers, cache_dir, progress=acc.is_main_process)
+            cache = build_cache(source, tokenizers, cache_dir, progress=acc.is_main_process, shifts=cfg.shifts,
+                                shift_px=cfg.shift_px, seed=seed)
         train_eps, held_eps = split_episodes(source.num_episodes, cfg.held_out_fraction, seed)
-        train_parts.append(MixedDataset(source, cache, builder, train_eps, cfg.wm_ratio, seed))
+        train_parts.append(MixedDataset(source, cache, builder, train_eps, cfg.wm_ratio, seed, augment=cfg.shifts > 0))
         held_parts.append(MixedDataset(source, cache, builder, held_eps, cfg.wm_ratio, seed + 1))
     return TrainingData(ConcatDataset(train_parts), ConcatDataset(held_parts),
                         Collator(tokenizers.vocab.special("pad")), tokenizers)

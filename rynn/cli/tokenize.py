@@ -19,6 +19,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--batch-size", type=int, default=64)
     parser.add_argument("--device", default="cpu", help="device of the VQ encoder, e.g. cpu or cuda")
     parser.add_argument("--overwrite", action="store_true", help="replace a cache built with other tokenizers")
+    parser.add_argument("--shifts", type=int, default=0,
+                        help="augmentation: also cache this many shifted encodings of every frame (data.shifts)")
+    parser.add_argument("--shift-px", type=int, default=4, help="largest shift of a shifted encoding (px)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the shifts (the recipe's train.seed)")
     parser.add_argument("--no-progress", action="store_true")
     return parser.parse_args(argv)
 
@@ -37,7 +41,7 @@ def main(argv: list[str] | None = None) -> None:
     views = tuple(args.views) if args.views else _default_views(args.tokenizers)
     source = LeRobotSource(args.dataset, **({"views": views} if views else {}))
     cache = build_cache(source, tokenizers, args.out, batch_size=args.batch_size, overwrite=args.overwrite,
-                        progress=not args.no_progress)
+                        progress=not args.no_progress, shifts=args.shifts, shift_px=args.shift_px, seed=args.seed)
     print(f"cache {cache.dir}: {cache.num_frames} frames x {len(cache.views)} views, {cache.grid}x{cache.grid} codes, "
           f"tokenizers {cache.fingerprint}")
 

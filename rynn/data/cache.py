@@ -2,6 +2,11 @@
 
 Folder: `codes_<view>.u16` (N, h, w) uint16, `index.npz` (episode_index, frame_index, episode_bounds) and
 `meta.json` (written last: its presence marks a complete cache) with the tokenizer and dataset fingerprints.
+
+Augmentation that survives tokenisation: with `shifts=S` the cache also holds S shifted encodings of every frame,
+`codes_<view>_shift<k>.u16` for k = 1..S. Variant k of an episode is the episode's frames shifted by one (dx, dy)
+in [-shift_px, shift_px] px (edge pixels repeated, as in DrQ's random shift), drawn from (seed, k, episode), so
+the frames of one sample (its history, a world-model pair) move together. Variant 0 is the frame itself.
 """
 
 from __future__ import annotations
@@ -25,8 +30,26 @@ class CacheMismatchError(ValueError):
     """The cache was built with other tokenizers (or from another dataset) than the ones given."""
 
 
-def codes_file(view: str) -> str:
-    return f"codes_{view}.u16"
+def codes_file(view: str, variant: int = 0) -> str:
+    return f"codes_{view}.u16" if variant == 0 else f"codes_{view}_shift{variant}.u16"
+
+
+def episode_shift(seed: int, variant: int, episode: int, shift_px: int) -> tuple[int, int]:
+    """The (dx, dy) pixel shift of one episode in cache variant `variant` (0: no shift)."""
+    if variant == 0 or shift_px == 0:
+        return 0, 0
+    dx, dy = np.random.default_rng([seed, variant, episode]).integers(-shift_px, shift_px + 1, size=2)
+    return int(dx), int(dy)
+
+
+def shift_images(images: np.ndarray, dx: int, dy: int) -> np.ndarray:
+    """uint8 images (B, H, W, 3) moved by dx px right and dy px down; the uncovered border repeats the edge."""
+    if dx == 0 and dy == 0:
+        return images
+    p = max(abs(dx), abs(dy))
+    padded = np.pad(images, ((0, 0), (p, p), (p, p), (0, 0)), mode="edge")  # (B, H+2p, W+2p, 3)
+    h, w = images.shape[1:3]
+    return padded[:, p - dy: p - dy + h, p - dx: p - dx + w]
 
 
 class TokenCache:
@@ -41,15 +64,17 @@ class TokenCache:
         self.views: tuple[str, ...] = tuple(self.meta["views"])
         self.grid: int = int(self.meta["grid"])
         self.num_frames: int = int(self.meta["num_frames"])
+        self.shifts: int = int(self.meta.get("shifts", 0))  # shifted variants beside the frames themselves
         index = np.load(self.dir / INDEX_FILE)
         self.episode_index = index["episode_index"]
         self.frame_index = index["frame_index"]
         self.episode_bounds = index["episode_bounds"]
         self._codes = self._open_maps()
 
-    def _open_maps(self) -> dict[str, np.memmap]:
+    def _open_maps(self) -> dict[tuple[str, int], np.memmap]:
         shape = (self.num_frames, self.grid, self.grid)
-        return {v: np.memmap(self.dir / codes_file(v), dtype=CODE_DTYPE, mode="r", shape=shape) for v in self.views}
+        return {(v, k): np.memmap(self.dir / codes_file(v, k), dtype=CODE_DTYPE, mode="r", shape=shape)
+                for v in self.views for k in range(self.shifts + 1)}
 
     def __getstate__(self) -> dict:
         """Pickle without the memory maps (DataLoader workers reopen the files instead of copying them)."""
@@ -90,36 +115,56 @@ class TokenCache:
                 f"({self.meta['dataset']}), not from {source.root} ({source.fingerprint()})"
             )
 
-    def codes(self, view: str, rows: np.ndarray | int) -> np.ndarray:
-        """Local VQ codes (..., h, w) int64 of one view at global frame rows."""
-        if view not in self._codes:
+    def codes(self, view: str, rows: np.ndarray | int, variant: int = 0) -> np.ndarray:
+        """Local VQ codes (..., h, w) int64 of one view at global frame rows (of shifted variant `variant`)."""
+        if view not in self.views:
             raise KeyError(f"view {view!r} not in cache {self.dir}; cached views: {self.views}")
-        return self._codes[view][rows].astype(np.int64)
+        if not 0 <= variant <= self.shifts:
+            raise ValueError(f"cache {self.dir} holds shift variants 0..{self.shifts}, got variant {variant}")
+        return self._codes[(view, variant)][rows].astype(np.int64)
+
+    def check_shifts(self, shifts: int) -> None:
+        if shifts != self.shifts:
+            raise CacheMismatchError(f"token cache {self.dir} holds {self.shifts} shifted variants per frame, but "
+                                     f"{shifts} were asked for; rebuild it with rynn-tokenize --shifts {shifts} "
+                                     "--overwrite")
 
 
 def build_cache(source: LeRobotSource, tokenizers: TokenizerSet, out_dir: str | Path, batch_size: int = 64,
-                overwrite: bool = False, progress: bool = True) -> TokenCache:
-    """Encode every frame of every view of `source` once; reuse a matching cache, refuse a different one."""
+                overwrite: bool = False, progress: bool = True, shifts: int = 0, shift_px: int = 4,
+                seed: int = 0) -> TokenCache:
+    """Encode every frame of every view of `source` once (plus `shifts` shifted variants); reuse a matching
+    cache, refuse a different one."""
+    if shifts < 0 or shift_px < 0 or (shifts and not shift_px):
+        raise ValueError(f"expected shifts >= 0 and shift_px >= 1 when shifting, got {shifts}, {shift_px}")
     out = Path(out_dir)
     fingerprint = tokenizers.fingerprint()
     if (out / META_FILE).is_file() and not overwrite:
         cache = TokenCache.open(out, source=None)
         cache.check_tokenizers(fingerprint)
         cache.check_dataset(source)
+        cache.check_shifts(shifts)
         return cache
     out.mkdir(parents=True, exist_ok=True)
     (out / META_FILE).unlink(missing_ok=True)
     vq = tokenizers.vq
     grid, n = vq.config.grid, source.num_frames
-    bar = tqdm(total=n * len(source.views), desc="tokenizing frames", unit="frame", disable=not progress)
+    bar = tqdm(total=n * len(source.views) * (shifts + 1), desc="tokenizing frames", unit="frame",
+               disable=not progress)
+    episode_of_row = np.searchsorted(source.episode_bounds[:, 1], np.arange(n), side="right")  # (N,)
     for view in source.views:
-        mm = np.memmap(out / codes_file(view), dtype=CODE_DTYPE, mode="w+", shape=(n, grid, grid))
-        for rows, frames in source.iter_frames(view, batch_size):
-            with torch.inference_mode():
-                mm[rows] = vq.encode(vq.resize(frames), batch_size=batch_size).numpy().astype(CODE_DTYPE)
-            bar.update(len(rows))
-        mm.flush()
-        del mm
+        for variant in range(shifts + 1):
+            mm = np.memmap(out / codes_file(view, variant), dtype=CODE_DTYPE, mode="w+", shape=(n, grid, grid))
+            for rows, frames in source.iter_frames(view, batch_size):
+                frames = np.array(vq.resize(frames))  # a copy: shifted in place below
+                for ep in np.unique(episode_of_row[rows]):
+                    sel = episode_of_row[rows] == ep
+                    frames[sel] = shift_images(frames[sel], *episode_shift(seed, variant, int(ep), shift_px))
+                with torch.inference_mode():
+                    mm[rows] = vq.encode(frames, batch_size=batch_size).numpy().astype(CODE_DTYPE)
+                bar.update(len(rows))
+            mm.flush()
+            del mm
     bar.close()
     np.savez(out / INDEX_FILE, episode_index=source.episode_index, frame_index=source.frame_index,
              episode_bounds=source.episode_bounds)
@@ -131,6 +176,9 @@ def build_cache(source: LeRobotSource, tokenizers: TokenizerSet, out_dir: str | 
         "grid": grid,
         "num_frames": n,
         "codebook_size": vq.codebook_size,
+        "shifts": shifts,
+        "shift_px": shift_px if shifts else 0,
+        "shift_seed": seed,
     }
     (out / META_FILE).write_text(json.dumps(meta, indent=2) + "\n")
     return TokenCache(out)

@@ -72,12 +72,19 @@ class MixedDataset(torch.utils.data.Dataset):
     so that a uniformly drawn item is a world-model sample with probability `wm_ratio`; at M <= N their anchor
     frames are a subset drawn from `seed`, and wm_ratio 1 gives world-model items only. A world-model item
     anchored at an episode's last frame uses the frame before it (t+1 must exist).
+
+    `augment`: every item also comes in each of the cache's shifted variants (rynn/data/cache.py), so an epoch
+    sees every frame once as it was recorded and once per shift.
     """
 
     def __init__(self, source: LeRobotSource, cache: TokenCache, builder: SampleBuilder,
-                 episodes: Sequence[int] | None = None, wm_ratio: float = 0.5, seed: int = 0):
+                 episodes: Sequence[int] | None = None, wm_ratio: float = 0.5, seed: int = 0,
+                 augment: bool = False):
         if not 0.0 <= wm_ratio <= 1.0:
             raise ValueError(f"wm_ratio must be in [0, 1], got {wm_ratio}")
+        if augment and cache.shifts == 0:
+            raise ValueError(f"augment=True needs a token cache with shifted variants, but {cache.dir} has none "
+                             "(build it with rynn-tokenize --shifts N, or data.shifts in the recipe)")
         cache.check_tokenizers(builder.tokenizer_fingerprint)
         cache.check_dataset(source)
         missing = [v for v in builder.config.views if v not in cache.views]
@@ -99,23 +106,27 @@ class MixedDataset(torch.utils.data.Dataset):
         order = np.arange(len(wm_rows)) if n_wm >= len(wm_rows) else np.random.default_rng(seed).permutation(
             len(wm_rows))
         item_rows = np.concatenate([np.arange(n_vla), wm_rows[np.resize(order, n_wm)]]).astype(np.int64)  # (items,)
+        variants = cache.shifts + 1 if augment else 1
+        item_rows = np.tile(item_rows, variants)
+        self.variant = np.repeat(np.arange(variants), len(item_rows) // variants)  # (items,) cache variant
         self.rows, self.ep_start, self.ep_stop = rows[item_rows], start[item_rows], stop[item_rows]
-        self.is_wm = np.arange(len(item_rows)) >= n_vla  # (items,)
+        self.is_wm = np.tile(np.arange(len(item_rows) // variants) >= n_vla, variants)  # (items,)
 
     def __len__(self) -> int:
         return int(len(self.rows))
 
     def __getitem__(self, i: int) -> Sample:
         t, start, stop = int(self.rows[i]), int(self.ep_start[i]), int(self.ep_stop[i])
+        k = int(self.variant[i])
         text = self.task_strings[int(self.task_index[t])]
         if self.is_wm[i]:
             t = min(t, stop - 2)
             return self.builder.world_model(
-                text, self._frame(t), self.actions[t], self._frame(t + 1)
+                text, self._frame(t, k), self.actions[t], self._frame(t + 1, k)
             )
         cfg = self.builder.config
         hist = history_indices(t, start, cfg.history)
-        images = {v: self.cache.codes(v, hist) for v in cfg.views}  # {view: (M, h, w)}
+        images = {v: self.cache.codes(v, hist, k) for v in cfg.views}  # {view: (M, h, w)}
         idx, valid = chunk_indices(t, stop, cfg.chunk)
         state = self.states[t] if cfg.use_state else None
         return self.builder.vla(text, state, images, self.actions[idx], valid)
@@ -124,5 +135,5 @@ class MixedDataset(torch.utils.data.Dataset):
         """Kind (KIND_VLA / KIND_WM) of every item."""
         return np.where(self.is_wm, KIND_WM, KIND_VLA)
 
-    def _frame(self, row: int) -> dict[str, np.ndarray]:
-        return {v: self.cache.codes(v, row) for v in self.builder.config.views}
+    def _frame(self, row: int, variant: int = 0) -> dict[str, np.ndarray]:
+        return {v: self.cache.codes(v, row, variant) for v in self.builder.config.views}
