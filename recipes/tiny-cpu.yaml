@@ -21,6 +21,9 @@ model:
     hidden_size: 128
     num_layers: 2
     num_heads: 4
+  image_embed:           # image tokens also embed their VQ codebook vector and 2-D grid place (docs/RESULTS.md:
+    codebook: true       # the v1_img rung, held-out action L1 0.055 against 0.070 without, discrete head 6/50
+    pos2d: true          # against 0/50)
   loss:
     w_action: 1.0
     w_img: 1.0
