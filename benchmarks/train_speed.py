@@ -27,6 +27,9 @@ from rynn.train import build_optimizer, load_recipe
 
 # Vocabulary of the tiny tokenizer set: 12 specials + 512 text + 512 image + 256 state + 256 action bins.
 DEFAULT_VOCAB = 12 + 512 + 512 + 256 + 256
+# The tiny tokenizers' image layout (tokenizers/tiny.yaml) for a recipe with image_embed on: 32-D codes on an 8x8
+# grid, image ids after the specials and the text, boi = special 4.
+TINY_IMAGE_LAYOUT = {"code_dim": 32, "grid": 8, "image_range": (12 + 512, 12 + 1024), "boi_id": 4}
 
 
 def synthetic_batch(vocab: int, b: int, t: int, k: int, a: int, gen: torch.Generator) -> dict[str, torch.Tensor]:
@@ -117,7 +120,10 @@ def main() -> None:
     precision = recipe.train.mixed_precision
     acc = Accelerator(**({} if precision is None else {"mixed_precision": precision}))
     torch.manual_seed(0)
-    model = RynnModel(recipe.model.with_vocab(args.vocab))
+    config = recipe.model.with_vocab(args.vocab)
+    if config.image_embed.enabled:
+        config = config.with_image_layout(**TINY_IMAGE_LAYOUT)
+    model = RynnModel(config)
     model, opt = acc.prepare(model, build_optimizer(model, recipe.train))
     cfg = recipe.model
     batch = synthetic_batch(args.vocab, recipe.train.batch_size, args.seq_len, cfg.chunk_size, cfg.action_dim,
