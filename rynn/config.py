@@ -9,6 +9,7 @@ import typing
 from pathlib import Path
 from typing import Any, TypeVar
 
+import draccus
 import yaml
 
 T = TypeVar("T")
@@ -32,29 +33,52 @@ def _unwrap_optional(tp: Any) -> Any:
 
 
 def from_dict(cls: type[T], data: dict[str, Any] | None, path: str = "") -> T:
-    """Build dataclass `cls` from a plain dict, recursing into nested dataclass fields.
+    """Build dataclass `cls` from a plain dict, recursing into nested dataclass fields, with every value type-checked.
 
-    Unknown keys raise ConfigError naming the key and the valid ones; missing keys take the field default.
+    Decoding is draccus's (the config library LeRobot uses): unknown keys, values of the wrong type ("abc" for an
+    int, a bare string where a tuple is expected) and the dataclasses' own validation all raise one ConfigError
+    naming the field (prefixed with `path`). Missing keys take the field default.
     """
-    data = dict(data or {})
+    where = path or cls.__name__
+    if data is None:
+        data = {}
     if not isinstance(data, dict):
-        raise ConfigError(f"expected a mapping for {path or cls.__name__}, got {type(data).__name__}")
+        raise ConfigError(f"expected a mapping for {where}, got {type(data).__name__}")
+    _precheck(cls, data, path)
+    try:
+        return draccus.decode(cls, dict(data))
+    except (draccus.utils.DecodingError, draccus.utils.ParsingError, TypeError, ValueError) as exc:
+        raise _config_error(exc, path) from None
+
+
+def _precheck(cls: type, data: dict[str, Any], path: str) -> None:
+    """Unknown keys (named with the valid ones), and a string where a tuple or list is expected (which would
+    otherwise become a tuple of its characters), at every level."""
     hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
-    unknown = sorted(set(data) - set(fields))
+    fields = {f.name for f in dataclasses.fields(cls) if f.init}
+    unknown = sorted(set(data) - fields)
     if unknown:
-        where = path or cls.__name__
-        raise ConfigError(f"unknown key(s) {unknown} in {where}; valid keys: {sorted(fields)}")
-    kwargs = {}
+        raise ConfigError(f"unknown key(s) {unknown} in {path or cls.__name__}; valid keys: {sorted(fields)}")
     for name, value in data.items():
         tp = _unwrap_optional(hints[name])
         sub = f"{path}.{name}" if path else name
         if _is_dataclass_type(tp) and isinstance(value, dict):
-            value = from_dict(tp, value, sub)
-        elif typing.get_origin(tp) is tuple and isinstance(value, list):
-            value = tuple(value)
-        kwargs[name] = value
-    return cls(**kwargs)
+            _precheck(tp, value, sub)
+        elif typing.get_origin(tp) in (tuple, list) and isinstance(value, str):
+            raise ConfigError(f"`{sub}`: expected a list, got the string {value!r} (write [{value}])")
+
+
+def _config_error(exc: BaseException, path: str) -> ConfigError:
+    """The innermost meaningful message of a draccus failure (a dataclass's own check wins), with the field path."""
+    cause: BaseException | None = exc
+    while cause is not None:
+        if isinstance(cause, ConfigError):
+            return cause
+        cause = cause.__cause__ or cause.__context__
+    msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    if path:
+        msg = msg.replace("`", f"`{path}.", 1) if msg.count("`") >= 2 else f"{path}: {msg}"
+    return ConfigError(msg)
 
 
 def to_dict(obj: Any) -> dict[str, Any]:

@@ -9,7 +9,6 @@ pure function of (seed, step), so resuming at step s replays exactly the batches
 
 from __future__ import annotations
 
-import argparse
 import math
 import signal
 import sys
@@ -122,7 +121,7 @@ class TrainConfig:
     betas: tuple[float, float] = (0.9, 0.95)
     grad_clip: float = 1.0
     fused_adamw: bool = True
-    mixed_precision: str | None = None  # no | bf16 | fp16; None: whatever the accelerate config says
+    mixed_precision: bool | str | None = None  # no | bf16 | fp16 (YAML reads a bare no as false); None: the accelerate config
     seed: int = 0
     log_every: int = 10
     eval_every: int = 100
@@ -421,34 +420,10 @@ def load_recipe(path: str | Path, overrides: list[str] | None = None) -> Recipe:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """`python -m rynn.train RECIPE [key=value ...]` (also `rynn-train`); returns the exit status."""
-    p = argparse.ArgumentParser(prog="rynn-train", description="Train a rynn recipe (see docs/TRAINING.md).")
-    p.add_argument("recipe", help="recipe YAML, e.g. recipes/tiny-cpu.yaml")
-    p.add_argument("overrides", nargs="*", help="recipe overrides such as train.steps=200 model.chunk_size=10")
-    args = p.parse_args(sys.argv[1:] if argv is None else argv)
-    try:
-        train(load_recipe(args.recipe, args.overrides))
-    except KeyboardInterrupt:
-        return 130
-    except NonFiniteLossError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 1
-    except _user_errors() as e:
-        print(f"error: {type(e).__name__}: {e}", file=sys.stderr)
-        return 2
-    return 0
+    """`python -m rynn.train RECIPE [key=value ...]` (what `accelerate launch -m rynn.train` runs): rynn-train."""
+    from rynn.cli.train import main as cli_main
 
-
-def _user_errors() -> tuple[type[Exception], ...]:
-    """Errors caused by the recipe or its files: reported in one line, without a traceback."""
-    from rynn.data.cache import CacheMismatchError
-    from rynn.data.lerobot_io import DatasetFeatureError
-    from rynn.model.losses import BadBatchError
-    from rynn.model.pretrained import CheckpointMismatchError
-    from rynn.tokenizers import VocabularyMismatch
-
-    return (ConfigError, FileNotFoundError, DatasetFeatureError, CacheMismatchError, VocabularyMismatch,
-            CheckpointMismatchError, BadBatchError)
+    return cli_main(argv)
 
 
 if __name__ == "__main__":

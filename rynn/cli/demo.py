@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from rynn.cli._startup import start
+from rynn.cli._startup import run_cli, start
 from rynn.config import ConfigError
 
 
@@ -32,11 +32,15 @@ def _results(pipeline, args: dict, stages: dict) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the rynn-demo console script."""
-    start(log=False)
+    """Entry point of the rynn-demo and rynn-pipeline console scripts (errors: rynn.cli._startup.run_cli)."""
     called = Path(sys.argv[0]).name if argv is None else ""
     prog = called if called.startswith("rynn-") else "rynn-pipeline"
-    argv = sys.argv[1:] if argv is None else argv
+    return run_cli(prog, lambda args: _main(prog, args), argv,
+                   interrupted="interrupted; run the same command again to continue where it stopped")
+
+
+def _main(prog: str, argv: list[str]) -> int:
+    start(log=False)
     if not argv or argv[0] in ("-h", "--help"):
         print(__doc__.strip())
         return 0 if argv else 2
@@ -50,17 +54,10 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         only = [s for s in argv.pop(i + 1).split(",") if s]
         argv.pop(i)
-    try:
-        pipeline = load_pipeline(argv[0], argv[1:])
-    except (ConfigError, FileNotFoundError) as e:
-        print(f"{prog}: error: {e}", file=sys.stderr)
-        return 2
+    pipeline = load_pipeline(argv[0], argv[1:])
     t0 = time.perf_counter()
     try:
         Runner(pipeline, {"report": _report, "results": _results}).run(only)
-    except KeyboardInterrupt:
-        print(f"{prog}: interrupted; run the same command again to continue where it stopped", file=sys.stderr)
-        return 130
     except (RuntimeError, ConfigError) as e:
         print(f"{prog}: error: {e}", file=sys.stderr)
         return 1

@@ -10,7 +10,7 @@ from typing import Any
 
 import yaml
 
-from rynn.cli._startup import start
+from rynn.cli._startup import run_cli, start
 
 
 def parse_tasks(text: str) -> tuple[int, ...]:
@@ -61,7 +61,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the rynn-eval console script."""
+    """Entry point of the rynn-eval console script (errors: rynn.cli._startup.run_cli)."""
+    return run_cli("rynn-eval", _main, argv, interrupted="interrupted; no reports written")
+
+
+def _main(argv: list[str]) -> int:
     start()  # before anything imports mujoco
     args = build_parser().parse_args(argv)
     from rynn.eval.evaluate import EvalConfig, evaluate
@@ -70,20 +74,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     options = {k: v for k, v in (("mode", args.mode), ("device", args.device)) if v is not None}
     options.update(dict(args.policy_option))
-    try:
-        config = EvalConfig(
-            policy=args.policy, out=args.out, suite=args.suite, tasks=args.tasks, episodes=args.episodes,
-            first_init_state=args.first_init_state,
-            seed=args.seed, workers=args.workers, video=args.video, image_size=args.image_size,
-            policy_options=options, render=args.render,
-        )
-        evaluate(config, progress=not args.quiet)
-    except ValueError as exc:
-        print(f"rynn-eval: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("rynn-eval: interrupted; no reports written", file=sys.stderr)
-        return 130
+    config = EvalConfig(
+        policy=args.policy, out=args.out, suite=args.suite, tasks=args.tasks, episodes=args.episodes,
+        first_init_state=args.first_init_state,
+        seed=args.seed, workers=args.workers, video=args.video, image_size=args.image_size,
+        policy_options=options, render=args.render,
+    )
+    evaluate(config, progress=not args.quiet)
     print(f"reports written to {args.out}")
     return 0
 

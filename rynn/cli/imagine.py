@@ -11,7 +11,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from rynn.cli._startup import start
+from rynn.cli._startup import run_cli, start
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -32,7 +32,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the rynn-imagine console script."""
+    """Entry point of the rynn-imagine console script (errors: rynn.cli._startup.run_cli)."""
+    return run_cli("rynn-imagine", _main, argv)
+
+
+def _main(argv: list[str]) -> int:
     start(log=False)  # before anything imports mujoco
     args = build_parser().parse_args(argv)
     if args.horizon < 1:
@@ -41,12 +45,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     from rynn.imagination import METRICS_JSON, expert_episode, run_imagination
     from rynn.world_model import WorldModel
 
-    try:
-        wm = WorldModel.from_pretrained(args.checkpoint, device=args.device)
-        episode = expert_episode(args.suite, args.task, args.init_state, args.horizon, args.image_size, args.seed)
-    except (ValueError, FileNotFoundError) as exc:
-        print(f"rynn-imagine: error: {exc}", file=sys.stderr)
-        return 2
+    wm = WorldModel.from_pretrained(args.checkpoint, device=args.device)
+    episode = expert_episode(args.suite, args.task, args.init_state, args.horizon, args.image_size, args.seed)
     metrics = run_imagination(wm, episode, Path(args.out), args.temperature, args.top_k, args.seed)
     im, ceil, base = (metrics[k]["mean"]["psnr"][-1] for k in ("imagined", "vq_recon", "copy_last_frame"))
     print(f"horizon {metrics['horizon']}: PSNR imagined {im}, VQ ceiling {ceil}, copy-last-frame {base} (dB)")

@@ -9,7 +9,7 @@ import signal
 import sys
 from collections.abc import Sequence
 
-from rynn.cli._startup import start
+from rynn.cli._startup import run_cli, start
 from rynn.cli.eval import parse_tasks, sigterm_to_interrupt
 
 
@@ -36,7 +36,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the rynn-record console script."""
+    """Entry point of the rynn-record console script (errors: rynn.cli._startup.run_cli)."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    out = next((args[i + 1] for i, a in enumerate(args[:-1]) if a == "--out"), "the output folder")
+    return run_cli("rynn-record", _main, args, interrupted=f"interrupted; rerun with --resume to continue in {out}")
+
+
+def _main(argv: list[str]) -> int:
     start()  # before anything imports mujoco
     args = build_parser().parse_args(argv)
     # One `datasets` bar per episode write would drown ours; lerobot re-enables them unless this is set at import.
@@ -44,20 +50,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     from rynn.data.record import RecordConfig, record
 
     signal.signal(signal.SIGTERM, sigterm_to_interrupt)  # finalize what was saved, as on Ctrl-C
-    try:
-        config = RecordConfig(
-            suite=args.suite, out=args.out, tasks=args.tasks, episodes_per_task=args.episodes_per_task,
-            image_size=args.image_size, videos=args.videos, workers=args.workers, resume=args.resume,
-            seed=args.seed, commit_every=args.commit_every, repo_id=args.repo_id,
-            action_noise=args.action_noise,
-        )
-        summary = record(config, progress_bar=not args.quiet)
-    except (ValueError, FileExistsError) as exc:
-        print(f"rynn-record: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"rynn-record: interrupted; rerun with --resume to continue in {args.out}", file=sys.stderr)
-        return 130
+    config = RecordConfig(
+        suite=args.suite, out=args.out, tasks=args.tasks, episodes_per_task=args.episodes_per_task,
+        image_size=args.image_size, videos=args.videos, workers=args.workers, resume=args.resume,
+        seed=args.seed, commit_every=args.commit_every, repo_id=args.repo_id,
+        action_noise=args.action_noise,
+    )
+    summary = record(config, progress_bar=not args.quiet)
     print(json.dumps({k: v for k, v in summary.items() if k != "tasks"}))
     for task, counts in summary["tasks"].items():
         print(f"{task}: saved {counts['saved']}/{counts['attempted']} demos, {counts['frames']} frames, "

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from rynn.cli._startup import run_cli
 from rynn.data.cache import build_cache
 from rynn.data.lerobot_io import LeRobotSource
 from rynn.tokenizers.build import BUILD_CONFIG_FILE
@@ -35,7 +36,12 @@ def _default_views(tokenizer_dir: str) -> tuple[str, ...] | None:
     return tuple(json.loads(path.read_text())["views"]) if path.is_file() else None
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the rynn-tokenize console script (errors: rynn.cli._startup.run_cli)."""
+    return run_cli("rynn-tokenize", _main, argv)
+
+
+def _main(argv: list[str]) -> None:
     args = parse_args(argv)
     tokenizers = TokenizerSet.load(args.tokenizers, device=args.device)
     views = tuple(args.views) if args.views else _default_views(args.tokenizers)
@@ -47,4 +53,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

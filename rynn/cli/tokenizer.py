@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from rynn.cli._startup import run_cli
 from rynn.config import load_config
 from rynn.tokenizers.build import TokenizerBuildConfig, build_tokenizers, summarize
 
@@ -20,7 +21,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the rynn-tokenizer console script (errors: rynn.cli._startup.run_cli)."""
+    return run_cli("rynn-tokenizer", _main, argv)
+
+
+def _main(argv: list[str]) -> None:
     args = parse_args(argv)
     cfg = load_config(TokenizerBuildConfig, args.config, args.overrides)
     tokenizers, metrics = build_tokenizers(cfg, args.dataset, args.out, progress=not args.no_progress)
@@ -29,4 +35,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

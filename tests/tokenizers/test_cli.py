@@ -47,15 +47,19 @@ def test_tokenize_builds_and_then_refuses_other_tokenizers(built, synthetic_data
     other = tmp_path / "other"
     tokenizer_cli.main(["build", "--config", str(REPO_TOKENIZERS / "tiny.yaml"), "--dataset", str(synthetic_dataset),
                         "--out", str(other), "--no-progress", *FAST, "vq_train.seed=1"])
-    with pytest.raises(CacheMismatchError, match="built with tokenizers"):
+    capsys.readouterr()
+    assert tokenize_cli.main(["--dataset", str(synthetic_dataset), "--tokenizers", str(other), "--out", str(out),
+                              "--no-progress"]) == 2
+    assert "built with tokenizers" in capsys.readouterr().err  # one line (tests/reliability), exit 2
+    with pytest.raises(CacheMismatchError, match="built with tokenizers"):  # the traceback with --debug
         tokenize_cli.main(["--dataset", str(synthetic_dataset), "--tokenizers", str(other), "--out", str(out),
-                           "--no-progress"])
+                           "--no-progress", "--debug"])
 
 
 def test_unknown_config_keys_are_refused(synthetic_dataset, tmp_path):
     with pytest.raises(ConfigError, match=r"unknown key\(s\) \['stepz'\] in vq_train"):
         tokenizer_cli.main(["build", "--config", str(REPO_TOKENIZERS / "tiny.yaml"), "--dataset",
-                            str(synthetic_dataset), "--out", str(tmp_path / "x"), "vq_train.stepz=3"])
+                            str(synthetic_dataset), "--out", str(tmp_path / "x"), "vq_train.stepz=3", "--debug"])
 
 
 @pytest.mark.parametrize("name", ["tiny", "default", "paper"])
