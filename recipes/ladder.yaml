@@ -7,6 +7,10 @@
 #   v1       the v1 suite (no tilt ratchet, reframed camera, gripper start that hides nothing), robust state/action
 #            bins, every frame a VLA sample each epoch
 #   v1_img   v1 + image tokens that embed their VQ codebook vector and their 2-D grid place
+#   h1       v1_img with one frame per view (history 1): a shorter prompt, about 2x the steps in the same time
+#   h1_wm    h1 with a smaller world-model share (wm_ratio 0.2 instead of 0.5): more policy samples per step
+# h1 and h1_wm share the budget of v1 and v1_img, {steps_h1} steps (about 75 minutes each, side by side on one thread):
+#   rynn-pipeline recipes/ladder.yaml --only train_h1,train_h1_wm
 title: "rynn ladder on the {suite} suite"
 out: runs/ladder
 vars:
@@ -20,6 +24,7 @@ vars:
   recipe: recipes/tiny-cpu.yaml
   accelerate_config: recipes/accelerate/cpu.yaml
   steps: 1100
+  steps_h1: 1100
   fg_weight: 4.0                 # VQ lever: extra loss weight of foreground (object) pixels
   dart_sigma: 0.2                # DART: noise on the executed motion of the recorded demos (labels stay clean)
   first_heldout: 40
@@ -57,6 +62,23 @@ stages:
           "data.cache_dir={out}/cache", "train.steps={steps}", "train.eval_every=100", "train.save_every=200",
           "model.image_embed.codebook=true", "model.image_embed.pos2d=true"]
     outputs: ["{out}/v1_img/checkpoints/last"]
+  # The VQ lever: a foreground-weighted reconstruction loss (object pixels weigh 1 + fg_weight).
+  - name: tokenizers_fg
+    run: [rynn-tokenizer, build, --config, "{tokenizer_config}", --dataset, "{out}/data/{suite}",
+          --out, "{out}/tokenizers_fg", "{tokenizer_overrides}", "vq_train.fg_weight={fg_weight}"]
+    outputs: ["{out}/tokenizers_fg/vocab.json"]
+  - name: train_h1
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=h1,
+          "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
+          "data.cache_dir={out}/cache", "train.steps={steps_h1}", "train.eval_every=100", "train.save_every=200",
+          "model.history=1"]
+    outputs: ["{out}/h1/checkpoints/last"]
+  - name: train_h1_wm
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=h1_wm,
+          "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
+          "data.cache_dir={out}/cache", "train.steps={steps_h1}", "train.eval_every=100", "train.save_every=200",
+          "model.history=1", "data.wm_ratio=0.2"]
+    outputs: ["{out}/h1_wm/checkpoints/last"]
   - name: "eval_{name}"
     foreach: [{name: [expert, random]}]
     run: [rynn-eval, --policy, "{name}", --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}",
@@ -64,17 +86,11 @@ stages:
           --image-size, "{image_size}", --out, "{out}/eval/{name}"]
     outputs: ["{out}/eval/{name}/results.json"]
   - name: "eval_{run}_{mode}"
-    foreach: [{run: [v1, v1_img], mode: [continuous, discrete]}]
+    foreach: [{run: [v1, v1_img, h1, h1_wm], mode: [continuous, discrete]}]
     run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, "{mode}", --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_{mode}"]
     outputs: ["{out}/eval/{run}_{mode}/results.json"]
-  # The VQ lever: a foreground-weighted reconstruction loss (object pixels weigh 1 + fg_weight), then the best rung
-  # on its codes.
-  - name: tokenizers_fg
-    run: [rynn-tokenizer, build, --config, "{tokenizer_config}", --dataset, "{out}/data/{suite}",
-          --out, "{out}/tokenizers_fg", "{tokenizer_overrides}", "vq_train.fg_weight={fg_weight}"]
-    outputs: ["{out}/tokenizers_fg/vocab.json"]
   - name: results
     builtin: results
     args:
