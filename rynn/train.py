@@ -248,11 +248,12 @@ def setup(recipe: Recipe) -> Run:
         optimizer, cfg.warmup_steps, cfg.steps, min_lr_rate=cfg.min_lr_ratio
     )
     model, optimizer = acc.prepare(model, optimizer)
-    acc.register_for_checkpointing(scheduler)  # not prepared: it steps once per optimizer step on every process
+    # The scheduler is not prepared (it steps once per optimizer step on every process) and not registered for
+    # accelerate's checkpointing, which would pickle it: checkpoints.save writes it as JSON.
     run = Run(recipe, acc, model, optimizer, scheduler, data)
     last = ckpt.latest(recipe.run_dir)
     if cfg.resume and last is not None:
-        run.step = ckpt.restore(acc, last, recipe.model.tokenizer_fingerprint)
+        run.step = ckpt.restore(acc, last, recipe.model.tokenizer_fingerprint, scheduler)
         acc.print(f"resumed from {last} at step {run.step}")
     return run
 
@@ -319,6 +320,7 @@ def save(run: Run) -> Path:
     return ckpt.save(
         acc, run.recipe.run_dir, run.step, model=acc.unwrap_model(run.model), state_dict=acc.get_state_dict(run.model),
         tokenizers=run.data.tokenizers, recipe=run.recipe, keep_last=run.recipe.train.keep_last,
+        scheduler=run.scheduler,
     )
 
 

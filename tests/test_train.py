@@ -13,71 +13,16 @@ import pytest
 import torch
 
 from rynn.config import ConfigError, apply_overrides, from_dict, load_yaml
-from rynn.data.lerobot_io import DatasetFeatureError, LeRobotSource
-from rynn.data.synthetic import SYNTHETIC_TASKS, make_synthetic_dataset
+from rynn.data.lerobot_io import DatasetFeatureError
 from rynn.model import checkpoints as ckpt
 from rynn.model.pretrained import CheckpointMismatchError, load_pretrained
 from rynn.model.rynn_model import RynnModel
-from rynn.tokenizers import (
-    StateActionConfig,
-    StateActionTokenizer,
-    TextConfig,
-    TextTokenizer,
-    TokenizerSet,
-    VQConfig,
-    VQTokenizer,
-)
+from rynn.tokenizers import TokenizerSet
 import rynn.train as rt
+from fixtures.train_run import data_dir, recipe_dict, run  # noqa: F401 - data_dir is a fixture
 from rynn.train import NonFiniteLossError, Recipe, StepBatches, load_recipe
 
 REPO = Path(__file__).resolve().parents[1]
-
-
-@pytest.fixture(scope="module")
-def data_dir(tmp_path_factory) -> Path:
-    """A 6-episode synthetic LeRobotDataset and a tiny (untrained) tokenizer set for it."""
-    root = tmp_path_factory.mktemp("train_data")
-    make_synthetic_dataset(root / "ds" / "synth", num_episodes=6, episode_length=12, image_size=32)
-    src = LeRobotSource(root / "ds" / "synth")
-    vq = VQTokenizer(VQConfig(image_size=32, factor=8, codebook_size=32, code_dim=8, channels=(8,) * 4,
-                              kmeans_init=False))
-    text = TextTokenizer.train(list(SYNTHETIC_TASKS) * 4, TextConfig(vocab_size=40))
-    sa = StateActionTokenizer.fit(src.states, src.actions, StateActionConfig(n_bins=32))
-    TokenizerSet.build(vq, text, sa).save(root / "tok")
-    return root
-
-
-def recipe_dict(data_dir: Path, out_dir: Path, name: str, **train) -> dict:
-    return {
-        "name": name,
-        "out_dir": str(out_dir),
-        "model": {
-            "chunk_size": 3,
-            "backbone": {"hidden_size": 32, "num_layers": 2, "num_heads": 2, "intermediate_size": 64},
-            "head": {"hidden_size": 16, "num_layers": 1, "num_heads": 2, "dropout": 0.1},  # RNG must resume too
-        },
-        "data": {
-            "datasets": [str(data_dir / "ds" / "synth")],
-            "tokenizers": str(data_dir / "tok"),
-            "cache_dir": str(data_dir / "cache"),
-            "held_out_fraction": 0.2,
-        },
-        "train": {"steps": 4, "batch_size": 4, "grad_accum": 2, "warmup_steps": 1, "log_every": 1,
-                  "eval_every": 2, "eval_batches": 1, "save_every": 2, "keep_last": 2, **train},
-    }
-
-
-def run(data_dir: Path, out_dir: Path, name: str, stop_at: int | None = None, **train) -> dict[int, dict]:
-    """Train a recipe in-process; record the logs of every step; raise KeyboardInterrupt after `stop_at`."""
-    history: dict[int, dict] = {}
-
-    def on_step(step: int, logs: dict) -> None:
-        history[step] = dict(logs)
-        if step == stop_at:
-            raise KeyboardInterrupt
-
-    rt.train(from_dict(Recipe, recipe_dict(data_dir, out_dir, name, **train)), on_step=on_step)
-    return history
 
 
 def test_interrupted_run_resumes_to_the_same_losses(data_dir, tmp_path):

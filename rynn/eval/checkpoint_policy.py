@@ -20,8 +20,7 @@ import gymnasium as gym
 
 from rynn.eval.policies import register_policy_loader
 from rynn.model import checkpoints
-from rynn.model.config import RynnConfig
-from rynn.model.pretrained import CONFIG_FILE, WEIGHTS_FILE
+from rynn.model.pretrained import CONFIG_FILE, WEIGHTS_FILE, check_model_folder
 
 LOADER_KEYS = ("device", "threads")  # options of the loader itself; the rest are PolicyConfig fields
 
@@ -102,9 +101,13 @@ def checkpoint_loader(path: Path, options: Mapping[str, Any]) -> CheckpointPolic
     opts = tuple(sorted((k, v) for k, v in options.items() if v is not None))
     from rynn.policy import PolicyConfig
 
-    # Fail fast here, in the parent, rather than in every worker.
+    # Fail fast here, in the parent, rather than in every worker: the options, and every file of the folder
+    # (config, backbone config, weights header and shapes, tokenizers) once before any episode starts.
     config = PolicyConfig(**{k: v for k, v in opts if k not in ("device", "threads")})
-    if config.mode == "continuous" and not RynnConfig.from_json(path / CONFIG_FILE).head.enabled:
+    model_config, _, tokenizers = check_model_folder(path)
+    if tokenizers is None:
+        raise ValueError(f"{path} has no tokenizers/: a policy needs the checkpoint's own tokenizers")
+    if config.mode == "continuous" and not model_config.head.enabled:
         raise ValueError(f"{path} has no continuous action head: use --mode discrete")
     return CheckpointPolicyFactory(str(path.resolve()), opts, trained_image_size(path))
 

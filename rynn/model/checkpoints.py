@@ -3,11 +3,16 @@
     step_000200/
       config.json  backbone/  model.safetensors  tokenizers/  vocab.json   (rynn/model/pretrained.py)
       train_config.json                                                    (the resolved recipe)
-      training_state/                        (accelerate: optimizer, scheduler, RNG of every process; progress.json)
+      training_state/     (accelerate: optimizer and RNG of every process, loaded with weights_only=True;
+                           scheduler.json, the LR schedule's state as JSON; progress.json)
     last -> step_000200                                                    (a relative symlink, replaced atomically)
 
 A checkpoint is written into a hidden temporary folder and renamed into place, so a crash never leaves a
 half-written `step_*` folder; `last` moves only after the rename.
+
+Nothing in a checkpoint is unpickled on resume: accelerate loads the optimizer and RNG states with
+`weights_only=True`, and the scheduler (which accelerate would pickle as a "custom checkpoint" and load with
+`weights_only=False`) is stored as JSON. A folder from someone else therefore cannot run code when resumed.
 """
 
 from __future__ import annotations
@@ -29,6 +34,8 @@ CHECKPOINTS_DIR = "checkpoints"
 LAST = "last"
 STATE_DIR = "training_state"
 PROGRESS_FILE = "progress.json"
+SCHEDULER_FILE = "scheduler.json"
+_PICKLED_STATE_RE = re.compile(r"^custom_checkpoint_\d+\.pkl$")  # what accelerate's register_for_checkpointing writes
 TRAIN_CONFIG_FILE = "train_config.json"
 _STEP_RE = re.compile(r"^step_(\d+)$")
 
@@ -68,8 +75,10 @@ def save(
     tokenizers: Any,
     recipe: Any,
     keep_last: int,
+    scheduler: Any = None,
 ) -> Path:
-    """Write checkpoint `step` on every process (accelerate's state is collective), publish it on the main one."""
+    """Write checkpoint `step` on every process (accelerate's state is collective), publish it on the main one.
+    `scheduler` (an LR scheduler, not registered with accelerate) is saved as JSON."""
     root = checkpoints_dir(run_dir)
     final = root / step_dir_name(step)
     tmp = root / f".tmp_{final.name}"
@@ -82,6 +91,8 @@ def save(
         model.save_pretrained(tmp, tokenizers, state_dict)
         save_json(recipe, tmp / TRAIN_CONFIG_FILE)
         (tmp / STATE_DIR / PROGRESS_FILE).write_text(json.dumps({"step": step}) + "\n")
+        if scheduler is not None:
+            (tmp / STATE_DIR / SCHEDULER_FILE).write_text(json.dumps(scheduler.state_dict()) + "\n")
         if final.exists():  # the same step saved again (e.g. Ctrl-C right after a periodic save)
             shutil.rmtree(final)
         os.replace(tmp, final)
@@ -91,10 +102,11 @@ def save(
     return final
 
 
-def restore(acc: Accelerator, checkpoint: str | Path, tokenizer_fingerprint: str) -> int:
+def restore(acc: Accelerator, checkpoint: str | Path, tokenizer_fingerprint: str, scheduler: Any = None) -> int:
     """Load model, optimizer, scheduler and RNG state from a checkpoint; returns the step it was taken at.
 
-    Refuses a checkpoint trained with other tokenizers than the ones in use (its ids would mean other tokens).
+    Refuses a checkpoint trained with other tokenizers than the ones in use (its ids would mean other tokens), and
+    one holding pickled state (a folder written before the scheduler was saved as JSON, or by other code).
     """
     state = Path(checkpoint) / STATE_DIR
     progress = state / PROGRESS_FILE
@@ -106,8 +118,31 @@ def restore(acc: Accelerator, checkpoint: str | Path, tokenizer_fingerprint: str
             f"cannot resume from {checkpoint}: it was trained with tokenizers {saved}, the recipe's are "
             f"{tokenizer_fingerprint}; use another run name or the tokenizers it was trained with"
         )
+    pickled = sorted(p.name for p in state.iterdir() if _PICKLED_STATE_RE.match(p.name))
+    if pickled:
+        raise CheckpointMismatchError(
+            f"cannot resume from {checkpoint}: {state} holds pickled state {pickled}, and unpickling a folder can "
+            f"run code from it. If you trust the folder, delete {pickled[0]} and resume (the learning-rate schedule "
+            "is then rebuilt from the step); otherwise start a new run name")
     acc.load_state(str(state))
-    return int(json.loads(progress.read_text())["step"])
+    step = int(json.loads(progress.read_text())["step"])
+    if scheduler is not None:
+        _restore_scheduler(scheduler, state / SCHEDULER_FILE, step)
+    return step
+
+
+def _restore_scheduler(scheduler: Any, path: Path, step: int) -> None:
+    """The scheduler's JSON state, or (a folder without one) the schedule stepped to `step`: it is a pure
+    function of the step."""
+    if path.is_file():
+        scheduler.load_state_dict(json.loads(path.read_text()))
+        return
+    import warnings
+
+    with warnings.catch_warnings():  # "scheduler.step() before optimizer.step()": intended here
+        warnings.simplefilter("ignore", UserWarning)
+        for _ in range(step):
+            scheduler.step()
 
 
 def _point_last(root: Path, name: str) -> None:

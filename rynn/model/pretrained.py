@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 import torch
 from safetensors.torch import load_file, save_file
+from transformers import PretrainedConfig
 
 from rynn.config import save_json
 from rynn.model.backbone import load_backbone_config
@@ -32,6 +33,16 @@ VOCAB_FILE = "vocab.json"
 
 class CheckpointMismatchError(ValueError):
     """A model folder's vocabulary, tokenizers and config disagree (files from different builds)."""
+
+
+class ModelFolderError(ValueError):
+    """A model folder's file is missing, unreadable or malformed; the message names the file (and the field)."""
+
+
+# The sizes a from-scratch backbone's transformers config must agree on with config.json's backbone section.
+_BACKBONE_FIELDS = (("hidden_size", "hidden_size"), ("num_layers", "num_hidden_layers"),
+                    ("num_heads", "num_attention_heads"), ("intermediate_size", "intermediate_size"),
+                    ("max_position_embeddings", "max_position_embeddings"))
 
 
 def save_pretrained(
@@ -56,20 +67,117 @@ def save_pretrained(
 def load_pretrained(
     folder: str | Path, map_location: str | torch.device = "cpu"
 ) -> tuple[RynnModel, TokenizerSet | None]:
-    """Rebuild (model, tokenizers) from a folder; tokenizers is None for a folder saved without them."""
+    """Rebuild (model, tokenizers) from a folder; tokenizers is None for a folder saved without them.
+    Every file is checked first (`check_model_folder`), so a bad folder is one error naming the file."""
     from rynn.model.rynn_model import RynnModel
 
     folder = Path(folder)
-    if not (folder / CONFIG_FILE).is_file() or not (folder / WEIGHTS_FILE).is_file():
-        raise FileNotFoundError(f"{folder} is not a rynn model folder (needs {CONFIG_FILE} and {WEIGHTS_FILE})")
-    config = RynnConfig.from_json(folder / CONFIG_FILE)
-    tokenizers = load_verified_tokenizers(folder, config)
-    model = RynnModel(config, hf_config=load_backbone_config(folder / BACKBONE_DIR))
+    config, hf_config, tokenizers = check_model_folder(folder)
+    model = RynnModel(config, hf_config=hf_config)
     state = load_file(str(folder / WEIGHTS_FILE), device=str(map_location))
     missing, unexpected = model.load_state_dict(state, strict=False)
     if missing or unexpected:
         raise CheckpointMismatchError(f"{folder / WEIGHTS_FILE}: missing keys {missing}, unexpected keys {unexpected}")
     return model, tokenizers
+
+
+def check_model_folder(folder: str | Path) -> tuple[RynnConfig, PretrainedConfig, TokenizerSet | None]:
+    """Check a model folder without loading its weights: config.json (JSON and every field's type),
+    backbone/config.json (and that it agrees with config.json), the safetensors header (readable, complete, and
+    every tensor's shape the config implies) and the tokenizers. Returns (config, backbone config, tokenizers);
+    raises ModelFolderError or CheckpointMismatchError naming the file and what is wrong."""
+    from rynn.model.rynn_model import RynnModel
+
+    folder = Path(folder)
+    if not (folder / CONFIG_FILE).is_file() or not (folder / WEIGHTS_FILE).is_file():
+        raise FileNotFoundError(f"{folder} is not a rynn model folder (needs {CONFIG_FILE} and {WEIGHTS_FILE})")
+    config = _read_config(folder / CONFIG_FILE)
+    hf_config = _read_backbone_config(folder / BACKBONE_DIR, config)
+    shapes = _weight_shapes(folder / WEIGHTS_FILE)
+    with torch.device("meta"):  # shapes only: no memory, no initialisation
+        expected = {k: tuple(v.shape) for k, v in RynnModel(config, hf_config=hf_config).state_dict().items()}
+    missing, unexpected = sorted(set(expected) - set(shapes)), sorted(set(shapes) - set(expected))
+    if missing or unexpected:
+        raise CheckpointMismatchError(f"{folder / WEIGHTS_FILE} does not hold the model {folder / CONFIG_FILE} "
+                                      f"describes: missing tensors {missing[:5]}, unexpected tensors {unexpected[:5]}")
+    wrong = [(k, expected[k], shapes[k]) for k in expected if expected[k] != shapes[k]]
+    if wrong:
+        k, want, got = wrong[0]
+        raise CheckpointMismatchError(f"{folder / WEIGHTS_FILE}: tensor {k} has shape {list(got)} but "
+                                      f"{folder / CONFIG_FILE} implies {list(want)} ({len(wrong)} tensors differ)")
+    return config, hf_config, load_verified_tokenizers(folder, config)
+
+
+def _read_json(path: Path) -> dict:
+    import json
+
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ModelFolderError(f"{path}: cannot be read ({exc})") from None
+    except json.JSONDecodeError as exc:
+        raise ModelFolderError(f"{path}: invalid JSON at line {exc.lineno} column {exc.colno} ({exc.msg})") from None
+    if not isinstance(data, dict):
+        raise ModelFolderError(f"{path}: expected a JSON object, got {type(data).__name__}")
+    return data
+
+
+def _read_config(path: Path) -> RynnConfig:
+    from rynn.config import ConfigError
+
+    data = _read_json(path)
+    try:
+        return RynnConfig.from_dict(data)
+    except ConfigError as exc:
+        raise ModelFolderError(f"{path}: {exc}") from None
+
+
+def _read_backbone_config(folder: Path, config: RynnConfig) -> PretrainedConfig:
+    """backbone/config.json, which must agree with config.json's backbone section: one source of truth."""
+    path = folder / "config.json"
+    if not path.is_file():
+        raise ModelFolderError(f"{path} is missing (save_pretrained writes the backbone's transformers config)")
+    data = _read_json(path)
+    try:
+        hf_config = load_backbone_config(folder)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ModelFolderError(f"{path}: not a transformers config ({exc})") from None
+    if data.get("vocab_size") != config.vocab_size:
+        raise CheckpointMismatchError(f"{path} has vocab_size {data.get('vocab_size')} but config.json has "
+                                      f"{config.vocab_size}")
+    if config.backbone.kind != "pretrained":
+        for ours, theirs in _BACKBONE_FIELDS:
+            if data.get(theirs) != getattr(config.backbone, ours):
+                raise CheckpointMismatchError(
+                    f"{path} has {theirs} {data.get(theirs)} but config.json has backbone.{ours} "
+                    f"{getattr(config.backbone, ours)}: the two must agree")
+    return hf_config
+
+
+def _weight_shapes(path: Path) -> dict[str, tuple[int, ...]]:
+    """Every tensor's shape from the safetensors header, after checking that the file is complete."""
+    import json
+    import struct
+
+    size = path.stat().st_size
+    try:
+        with path.open("rb") as f:
+            (n,) = struct.unpack("<Q", f.read(8))
+            if n <= 0 or 8 + n > size:
+                raise ValueError(f"header of {n} bytes in a {size}-byte file")
+            header = json.loads(f.read(n))
+    except (struct.error, ValueError, UnicodeDecodeError) as exc:
+        raise ModelFolderError(f"{path}: not a safetensors file or truncated ({exc})") from None
+    header.pop("__metadata__", None)
+    try:
+        end = max((int(v["data_offsets"][1]) for v in header.values()), default=0)
+        shapes = {k: tuple(int(d) for d in v["shape"]) for k, v in header.items()}
+    except (TypeError, KeyError, ValueError) as exc:
+        raise ModelFolderError(f"{path}: malformed safetensors header ({exc})") from None
+    if 8 + n + end != size:
+        raise ModelFolderError(f"{path}: truncated or padded: the header describes {8 + n + end} bytes, the file "
+                               f"has {size}")
+    return shapes
 
 
 def load_verified_tokenizers(folder: Path, config: RynnConfig) -> TokenizerSet | None:
