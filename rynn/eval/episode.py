@@ -189,7 +189,9 @@ def run_episode(env: gym.Env, policy: Policy, spec: EpisodeSpec, seed: int) -> E
         obs, _info = env.reset(seed=ep_seed, options={"init_state": spec.init_state})
         policy.reset()
         rollout.loop(env, policy, obs, str(env.unwrapped.instruction))
-    except Exception as exc:  # noqa: BLE001 - recorded as this episode's failure, with its reason
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:  # noqa: BLE001 - recorded as this episode's failure (sys.exit() in a policy too)
         rollout.success, rollout.failure = False, exception_reason(exc)
     if rollout.frames:
         write_video(spec.video_path, rollout.frames, fps=int(env.metadata.get("render_fps", 20)))

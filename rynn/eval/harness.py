@@ -3,6 +3,11 @@
 Workers are spawned, never forked: a process forked after its parent made an EGL context hangs at its first render.
 Each worker keeps one environment (and the policy built for it) alive while consecutive episodes share a task.
 Results come back in the order of the specs, whatever the number of workers, so a run is reproducible.
+
+A worker that dies (a segfault, an out-of-memory kill) breaks the whole process pool. Then the pool is rebuilt,
+the episodes that were in flight on it are re-run one at a time in a fresh single worker (an episode is a pure
+function of its seed), and only the one that kills its worker again is reported, as FAIL_WORKER_DIED; every other
+episode runs normally.
 """
 
 from __future__ import annotations
@@ -15,7 +20,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
@@ -71,7 +76,9 @@ class EpisodeRunner:
         """Run one episode; a failure to even build the env or policy is that episode's failure."""
         try:
             env, policy = self._prepare(spec.suite, spec.task)
-        except Exception as exc:  # noqa: BLE001 - reported as the episode's failure, with its reason
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # noqa: BLE001 - reported as the episode's failure, with its reason
             self.close()
             reason = f"setup failed: {exception_reason(exc)}"
             log.error("%s task %d init %d: %s", spec.suite, spec.task, spec.init_state, reason)
@@ -127,25 +134,53 @@ def _run_in_worker(spec: EpisodeSpec) -> EpisodeResult:
 
 
 def _run_pool(runner: EpisodeRunner, specs: Sequence[EpisodeSpec], workers: int, bar: tqdm) -> list[EpisodeResult]:
-    """Run specs in a spawned process pool; episodes of a dead worker are failures, never a hang."""
+    """Run specs in a spawned process pool; a dead worker costs only its own episode, never a hang."""
+    results: list[EpisodeResult | None] = [None] * len(specs)
+    todo = list(range(len(specs)))
+    while todo:
+        suspects = _run_until_broken(runner, specs, todo, workers, results, bar)
+        for i in suspects:  # alone, so that a second death names its episode
+            if _run_until_broken(runner, specs, [i], 1, results, bar):
+                log.error("%s task %d init %d: %s", specs[i].suite, specs[i].task, specs[i].init_state,
+                          FAIL_WORKER_DIED)
+                results[i] = _failed(specs[i], runner.seed, FAIL_WORKER_DIED)
+                bar.update(1)
+        todo = [i for i in todo if results[i] is None]
+    return [r for r in results if r is not None]
+
+
+def _run_until_broken(runner: EpisodeRunner, specs: Sequence[EpisodeSpec], todo: Sequence[int], workers: int,
+                      results: list[EpisodeResult | None], bar: tqdm) -> list[int]:
+    """Run `todo` on a fresh pool with one episode in flight per worker, filling `results`, until done or the
+    pool breaks; returns the episodes that were in flight when it broke (empty when all finished)."""
     context = multiprocessing.get_context("spawn")
     initargs = (runner.env_factory, runner.policy_factory, runner.seed, max(1, (os.cpu_count() or 1) // workers))
-    results: list[EpisodeResult | None] = [None] * len(specs)
     pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker, initargs=initargs)
+    queue = list(todo)
+    in_flight: dict[Future, int] = {}
     try:
-        futures: list[Future] = [pool.submit(_run_in_worker, spec) for spec in specs]
-        for i, future in enumerate(futures):
-            try:
-                results[i] = future.result()
-            except BrokenProcessPool:
-                log.error("worker pool broke at %s", specs[i])
-                results[i] = _failed(specs[i], runner.seed, FAIL_WORKER_DIED)
-            bar.update(1)
+        while queue or in_flight:
+            while queue and len(in_flight) < workers:
+                i = queue.pop(0)
+                in_flight[pool.submit(_run_in_worker, specs[i])] = i
+            done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+            broken = False
+            for future in sorted(done, key=in_flight.get):
+                try:
+                    results[in_flight[future]] = future.result()
+                    bar.update(1)
+                    del in_flight[future]
+                except BrokenProcessPool:
+                    broken = True
+            if broken:
+                log.warning("a worker died; rebuilding the pool (episodes in flight: %s)",
+                            ", ".join(f"task {specs[i].task} init {specs[i].init_state}" for i in in_flight.values()))
+                return sorted(in_flight.values())
+        return []
     finally:
         # One shutdown call only: a second one (as `with` makes) resets cancel_futures, and on Ctrl-C the workers
         # would then run every queued episode before the process could exit.
         pool.shutdown(wait=True, cancel_futures=True)
-    return [r for r in results if r is not None]
 
 
 def run_episodes(

@@ -2,7 +2,9 @@
 
 Behaviour by task id: 0 succeeds after `SUCCESS_STEPS` steps; 1 never succeeds (truncated at `MAX_STEPS`);
 2 raises inside `step` on odd init states; 3 returns a NaN state on step 2; 4 kills its process (a segfault);
-5 raises MuJoCo's bad-qacc warning counter on step 2 of even init states (a blow-up MuJoCo recovers from).
+5 raises MuJoCo's bad-qacc warning counter on step 2 of even init states (a blow-up MuJoCo recovers from);
+6 segfaults its process (SIGSEGV) on step 2 of odd init states and succeeds like task 0 on even ones.
+`exiting_factory` builds a policy that calls sys.exit() on its second action in odd init states.
 """
 
 from __future__ import annotations
@@ -56,11 +58,16 @@ class FakeEnv(gym.Env):
             import os
 
             os._exit(1)
+        if self.task == 6 and self.t == 2 and self.init_state % 2 == 1:
+            import os
+            import signal
+
+            os.kill(os.getpid(), signal.SIGSEGV)
         if self.task == 5 and self.t == 2 and self.init_state % 2 == 0:
             self.data.warning[5].number += 1  # mjWARN_BADQACC
         if self.task == 3 and self.t == 2:
             self.state[0] = np.nan
-        success = self.task == 0 and self.t >= SUCCESS_STEPS
+        success = self.task in (0, 6) and self.t >= SUCCESS_STEPS
         truncated = not success and self.t >= MAX_STEPS
         return self._obs(), 0.0, success, truncated, {"is_success": success}
 
@@ -95,3 +102,29 @@ class ChunkingPolicy:
 def chunking_factory(env) -> ChunkingPolicy:
     """Picklable policy factory."""
     return ChunkingPolicy()
+
+
+class ExitingPolicy(ChunkingPolicy):
+    """Calls sys.exit(3) on its second action when the env's init state is odd."""
+
+    def __init__(self, env) -> None:
+        super().__init__()
+        self.env = env
+        self.calls = 0
+
+    def reset(self) -> None:
+        super().reset()
+        self.calls = 0
+
+    def select_action(self, observation):
+        self.calls += 1
+        if self.calls == 2 and self.env.unwrapped.init_state % 2 == 1:
+            import sys
+
+            sys.exit(3)
+        return super().select_action(observation)
+
+
+def exiting_factory(env) -> ExitingPolicy:
+    """Picklable policy factory."""
+    return ExitingPolicy(env)

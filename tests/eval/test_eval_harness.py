@@ -100,6 +100,7 @@ def test_a_dying_worker_fails_episodes_instead_of_hanging():
     results = run_episodes(specs(tasks=(0, 4), n=2), RANDOM, make_fake_env, workers=2, progress=False)
     assert len(results) == 4
     assert all(r.failure == FAIL_WORKER_DIED for r in results if r.task == 4)
+    assert all(r.success for r in results if r.task == 0)  # the pool is rebuilt: the rest still runs
 
 
 def test_markdown_has_a_mean_over_suites_row():
