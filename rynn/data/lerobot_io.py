@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from rynn.constants import ACTION, OBS_STATE, VIEWS, image_key
+from rynn.data.record_progress import check_recording
 
 INFO_FILE = ("meta", "info.json")
 
@@ -32,6 +33,9 @@ class LeRobotSource:
         if not self.root.joinpath(*INFO_FILE).is_file():
             raise FileNotFoundError(f"not a LeRobotDataset: {self.root.joinpath(*INFO_FILE)} does not exist")
         self.views = tuple(views)
+        # A rynn-record folder that crashed mid-recording, or whose parts disagree, gets rynn's own message here,
+        # not lerobot's offline-hub or parquet error (an interrupted but finalized recording is usable).
+        check_recording(self.root, allow_interrupted=True)
         self.dataset = LeRobotDataset(f"local/{self.root.name}", root=self.root)
         self.features = self.dataset.meta.features
         self._check_features(need_images)

@@ -6,6 +6,14 @@ finalizes at commit points (every few episodes, on interruption and at the end) 
 up the committed dataset, and copies of the metadata files that later episodes rewrite. After a hard crash
 (state still "recording"), `rollback` deletes what was written after the last commit and restores that metadata,
 so `--resume` continues from a valid dataset.
+
+The commit protocol has one commit point, the atomic rename of the progress file:
+1. the mutable metadata is copied into a new snapshot folder `.record_commit/<n>` (the previous one, which the
+   progress file on disk still names, is left untouched);
+2. the progress file naming snapshot n and the dataset's files is written and renamed into place (the commit);
+3. older snapshot folders are deleted (and, for a complete recording, all of them).
+A crash before 2 leaves the previous commit whole; a crash after 2 leaves only stale folders, which the next
+commit or rollback deletes. `COMMIT_HOOK` lets tests kill the process at each of these steps.
 """
 
 from __future__ import annotations
@@ -13,6 +21,7 @@ from __future__ import annotations
 import json
 import shutil
 from dataclasses import dataclass, field
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -23,9 +32,17 @@ MUTABLE_META = ("meta/info.json", "meta/stats.json", "meta/tasks.parquet")
 STATE_RECORDING = "recording"  # writing between commits: a crash now leaves a half-written dataset
 STATE_INTERRUPTED = "interrupted"  # finalized after an interruption: loadable, but not every episode is there
 STATE_COMPLETE = "complete"
+# Steps of a commit, in order, passed to COMMIT_HOOK (tests kill the recorder there to prove each is crash-safe).
+COMMIT_STEPS = ("finalized", "snapshot_written", "progress_saved", "cleaned")
+COMMIT_HOOK: Callable[[str], None] | None = None
 
 
-class IncompleteRecordingError(RuntimeError):
+def _at(step: str) -> None:
+    if COMMIT_HOOK is not None:
+        COMMIT_HOOK(step)
+
+
+class IncompleteRecordingError(ValueError):
     """The dataset at a root is a recording that did not finish."""
 
 
@@ -38,6 +55,7 @@ class Progress:
     state: str = STATE_RECORDING
     done: dict[str, dict[str, Any]] = field(default_factory=dict)
     files: list[str] = field(default_factory=list)
+    snapshot: int | None = None  # the `.record_commit/<n>` of the last commit (None: the older flat layout)
 
     @staticmethod
     def key(suite: str, task: int, init_state: int) -> str:
@@ -51,7 +69,8 @@ class Progress:
 
     def save(self) -> None:
         """Write the progress file atomically (write a temporary file, then rename)."""
-        payload = {"state": self.state, "config": self.config, "done": self.done, "files": self.files}
+        payload = {"state": self.state, "config": self.config, "done": self.done, "files": self.files,
+                   "snapshot": self.snapshot}
         tmp = self.root / (PROGRESS_FILE + ".tmp")
         tmp.write_text(json.dumps(payload, indent=1) + "\n")
         tmp.replace(self.root / PROGRESS_FILE)
@@ -63,7 +82,12 @@ class Progress:
         if not path.exists():
             return None
         data = json.loads(path.read_text())
-        return cls(Path(root), data["config"], data["state"], data["done"], data["files"])
+        return cls(Path(root), data["config"], data["state"], data["done"], data["files"], data.get("snapshot"))
+
+    def snapshot_dir(self) -> Path:
+        """Where the last commit's copies of the mutable metadata are."""
+        base = self.root / SNAPSHOT_DIR
+        return base if self.snapshot is None else base / str(self.snapshot)
 
 
 def _dataset_files(root: Path) -> list[str]:
@@ -77,19 +101,38 @@ def _dataset_files(root: Path) -> list[str]:
 
 
 def commit(progress: Progress, state: str) -> None:
-    """Record a commit point of a just-finalized dataset: its files, a copy of its mutable metadata, `state`."""
+    """Record a commit point of a just-finalized dataset: its files, a copy of its mutable metadata, `state`
+    (the protocol is in the module docstring)."""
+    _at("finalized")
     root = progress.root
-    snapshot = root / SNAPSHOT_DIR
-    for rel in MUTABLE_META:
-        if (root / rel).exists():
-            (snapshot / rel).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(root / rel, snapshot / rel)
+    number = 0 if progress.snapshot is None else progress.snapshot + 1
+    if state != STATE_COMPLETE:  # a finished recording is never rolled back: it needs no snapshot
+        snapshot = root / SNAPSHOT_DIR / str(number)
+        shutil.rmtree(snapshot, ignore_errors=True)  # a leftover of a crash before an earlier commit point
+        for rel in MUTABLE_META:
+            if (root / rel).exists():
+                (snapshot / rel).parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(root / rel, snapshot / rel)
+    _at("snapshot_written")
     progress.files = _dataset_files(root)
     progress.state = state
-    progress.save()
-    if state == STATE_COMPLETE:
-        shutil.rmtree(snapshot, ignore_errors=True)
-        remove_empty_dirs(root)
+    progress.snapshot = None if state == STATE_COMPLETE else number
+    progress.save()  # the commit point
+    _at("progress_saved")
+    _remove_stale_snapshots(progress, keep_current=state != STATE_COMPLETE)
+    _at("cleaned")
+
+
+def _remove_stale_snapshots(progress: Progress, keep_current: bool = True) -> None:
+    """Delete every snapshot but the last commit's (all of them for a finished recording), then empty folders."""
+    base = progress.root / SNAPSHOT_DIR
+    if not keep_current:
+        shutil.rmtree(base, ignore_errors=True)
+    elif base.is_dir() and progress.snapshot is not None:  # (the older flat layout has nothing stale)
+        for child in base.iterdir():
+            if child.name != str(progress.snapshot):
+                shutil.rmtree(child) if child.is_dir() else child.unlink()
+    remove_empty_dirs(progress.root)
 
 
 def rollback(progress: Progress) -> int:
@@ -102,9 +145,9 @@ def rollback(progress: Progress) -> int:
             (root / rel).unlink()
             removed += 1
     for rel in MUTABLE_META:
-        if (root / SNAPSHOT_DIR / rel).exists():
-            shutil.copy2(root / SNAPSHOT_DIR / rel, root / rel)
-    remove_empty_dirs(root)
+        if (progress.snapshot_dir() / rel).exists():
+            shutil.copy2(progress.snapshot_dir() / rel, root / rel)
+    _remove_stale_snapshots(progress)
     return removed
 
 
@@ -122,9 +165,10 @@ def check_recording(root: str | Path, allow_interrupted: bool = False) -> None:
     lerobot cannot tell a half-written dataset from a broken one.
     """
     progress = Progress.load(Path(root))
-    if progress is None or progress.state == STATE_COMPLETE:
+    if progress is None:
         return
-    if progress.state == STATE_INTERRUPTED and allow_interrupted:
+    if progress.state == STATE_COMPLETE or (progress.state == STATE_INTERRUPTED and allow_interrupted):
+        check_consistency(root, progress)
         return
     what = "was interrupted (finalized, but not every episode was recorded)"
     if progress.state == STATE_RECORDING:
@@ -133,3 +177,46 @@ def check_recording(root: str | Path, allow_interrupted: bool = False) -> None:
         f"the recording at {str(root)!r} {what}; {progress.saved_episodes} demonstrations are committed. "
         "Rerun the same rynn-record command with --resume to finish it"
     )
+
+
+def check_consistency(root: str | Path, progress: Progress | None = None) -> None:
+    """Raise IncompleteRecordingError unless meta/info.json, the episode index (meta/episodes) and the data files
+    agree: the same episode count, contiguous episode numbers, the same frame count, and (with `progress`) the
+    same files as the last commit and as many episodes as it saved."""
+    import pyarrow.parquet as pq
+
+    root = Path(root)
+    try:
+        info = json.loads((root / "meta" / "info.json").read_text())
+        index = [pq.read_table(p, columns=["episode_index", "length"]) for p in
+                 sorted((root / "meta" / "episodes").rglob("*.parquet"))]
+        data = [pq.read_table(p, columns=["episode_index"]) for p in sorted((root / "data").rglob("*.parquet"))]
+    except (OSError, ValueError, KeyError) as exc:
+        raise IncompleteRecordingError(f"the recording at {str(root)!r} is damaged: {exc}") from None
+    episodes = sorted(int(e) for t in index for e in t.column("episode_index").to_pylist())
+    index_frames = sum(int(n) for t in index for n in t.column("length").to_pylist())
+    data_episodes = sorted({int(e) for t in data for e in t.column("episode_index").to_pylist()})
+    data_frames = sum(t.num_rows for t in data)
+    faults = []
+    if info.get("total_episodes") != len(episodes):
+        faults.append(f"info.json says {info.get('total_episodes')} episodes, the episode index has {len(episodes)}")
+    if episodes != list(range(len(episodes))):
+        faults.append(f"episode numbers are not 0..{len(episodes) - 1} (gaps or repeats)")
+    if data_episodes != episodes:
+        faults.append(f"the data files hold episodes {_span(data_episodes)}, the index {_span(episodes)}")
+    if not info.get("total_frames") == index_frames == data_frames:
+        faults.append(f"frames: info.json {info.get('total_frames')}, episode index {index_frames}, "
+                      f"data files {data_frames}")
+    if progress is not None:
+        if progress.saved_episodes != len(episodes):
+            faults.append(f"{PROGRESS_FILE} committed {progress.saved_episodes} demos, the dataset has "
+                          f"{len(episodes)}")
+        if progress.state == STATE_COMPLETE and set(progress.files) != set(_dataset_files(root)):
+            faults.append(f"its files differ from those {PROGRESS_FILE} committed")
+    if faults:
+        raise IncompleteRecordingError(f"the recording at {str(root)!r} is inconsistent: " + "; ".join(faults)
+                                       + ". Record it again (or --resume, if it was interrupted)")
+
+
+def _span(values: list[int]) -> str:
+    return f"{values[0]}..{values[-1]} ({len(values)})" if values else "none"

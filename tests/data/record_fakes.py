@@ -88,3 +88,25 @@ def record_then_crash(out: str, crash_at: int, commit_every: int) -> None:
 
     config = RecordConfig(suite="fake", out=out, episodes_per_task=4, image_size=IMAGE, commit_every=commit_every)
     record(config, make_env, CrashingExpertFactory(crash_at, hard=True), plan={"fake": [0]}, progress_bar=False)
+
+
+def record_and_die_in_commit(out: str, commit_number: int, step: str, episodes: int, commit_every: int) -> None:
+    """Entry point of a child process: record fake demos and die (os._exit(3)) at `step` of the
+    `commit_number`-th commit (0-based), through rynn.data.record_progress.COMMIT_HOOK."""
+    import os
+
+    from rynn.data import record_progress
+    from rynn.data.record import RecordConfig, record
+
+    calls = {"n": 0}
+
+    def hook(at: str) -> None:
+        if at == step and calls["n"] == commit_number:
+            os._exit(3)
+        if at == record_progress.COMMIT_STEPS[-1]:
+            calls["n"] += 1
+
+    record_progress.COMMIT_HOOK = hook
+    config = RecordConfig(suite="fake", out=out, episodes_per_task=episodes, image_size=IMAGE,
+                          commit_every=commit_every)
+    record(config, make_env, make_expert, plan={"fake": [0]}, progress_bar=False)

@@ -94,6 +94,10 @@ def test_hard_crash_rolls_back_to_last_commit(tmp_path):
     assert progress.state == "recording" and progress.saved_episodes == 2  # episode 3 was written, not committed
     with pytest.raises(IncompleteRecordingError, match="crashed or is still being written"):
         check_recording(out)
+    from rynn.data.lerobot_io import LeRobotSource
+
+    with pytest.raises(IncompleteRecordingError, match="--resume to finish it"):  # rynn's message, not lerobot's
+        LeRobotSource(out)
     record(fake_config(out, episodes_per_task=4, resume=True), make_env, make_expert, plan={"fake": [0]},
            progress_bar=False)
     ds = load(out, delta_timestamps=DELTAS)
