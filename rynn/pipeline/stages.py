@@ -106,6 +106,9 @@ def _substitute(value: Any, names: dict[str, Any]) -> Any:
 def load_pipeline(path: str | Path, overrides: list[str] | None = None) -> Pipeline:
     """Read a pipeline recipe, with `vars.suite=object`-style overrides."""
     data = apply_overrides(load_yaml(path), list(overrides or []))
+    stages = data.get("stages")
+    if isinstance(stages, list):  # `foreach` entries stand for several stages: expand before decoding
+        data["stages"] = [e for i, s in enumerate(stages) for e in (expand(s, i) if isinstance(s, dict) else [s])]
     return from_dict(Pipeline, data)
 
 

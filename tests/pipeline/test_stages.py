@@ -141,3 +141,18 @@ def test_a_stage_that_failed_once_reports_the_time_of_both_attempts(tmp_path):
     assert first["status"] == "started" and first["seconds"] >= 0.3
     marker = Runner(p, {}, log=lambda m: None).run()["flaky"]
     assert marker["status"] == "done" and marker["seconds"] >= first["seconds"] + 0.3
+
+
+REPO = Path(__file__).resolve().parents[2]
+PIPELINE_RECIPES = ["demo.yaml", "ladder.yaml", "results.yaml", "results-suites.yaml", "act-spatial.yaml"]
+
+
+@pytest.mark.parametrize("name", PIPELINE_RECIPES)
+def test_shipped_pipeline_recipes_load_with_their_foreach_stages(name):
+    """Every shipped pipeline recipe decodes (through the typed loader) and expands its foreach entries."""
+    raw = yaml.safe_load((REPO / "recipes" / name).read_text())
+    pipeline = load_pipeline(REPO / "recipes" / name)
+    assert len(pipeline.stages) >= len(raw["stages"])
+    for stage in pipeline.stages:
+        assert "{" not in stage.name, stage.name  # foreach placeholders filled
+        pipeline.fill(" ".join(stage.run))  # every placeholder is a variable
