@@ -3,11 +3,13 @@
 #   rynn-pipeline recipes/ladder.yaml
 #   rynn-pipeline recipes/ladder.yaml --only train_v1,train_v1_img       (the two rungs as parallel processes;
 #       run with OMP_NUM_THREADS=1 each, so that they share the 2 cores equally)
+# Every rung pins the recipe keys it measures (history, wm_ratio, image_embed), so a later change of the tiny
+# recipe's defaults does not change what a rung means.
 # Rungs:
 #   v1       the v1 suite (no tilt ratchet, reframed camera, gripper start that hides nothing), robust state/action
 #            bins, every frame a VLA sample each epoch
 #   v1_img   v1 + image tokens that embed their VQ codebook vector and their 2-D grid place
-#   h1       v1_img with one frame per view (history 1): a shorter prompt, about 2x the steps in the same time
+#   h1       v1_img with one frame per view (history 1): a shorter prompt (measured: about 10% more steps)
 #   h1_wm    h1 with a smaller world-model share (wm_ratio 0.2 instead of 0.5): more policy samples per step
 # h1 and h1_wm share the budget of v1 and v1_img, {steps_h1} steps (about 75 minutes each, side by side on one thread):
 #   rynn-pipeline recipes/ladder.yaml --only train_h1,train_h1_wm
@@ -54,13 +56,15 @@ stages:
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=v1,
           "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
           "data.cache_dir={out}/cache", "train.steps={steps}", "train.eval_every=100", "train.save_every=200",
-          "model.image_embed.codebook=false", "model.image_embed.pos2d=false"]
+          "model.image_embed.codebook=false", "model.image_embed.pos2d=false", "model.history=2",
+          "data.wm_ratio=0.5"]
     outputs: ["{out}/v1/checkpoints/last"]
   - name: train_v1_img
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=v1_img,
           "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
           "data.cache_dir={out}/cache", "train.steps={steps}", "train.eval_every=100", "train.save_every=200",
-          "model.image_embed.codebook=true", "model.image_embed.pos2d=true"]
+          "model.image_embed.codebook=true", "model.image_embed.pos2d=true", "model.history=2",
+          "data.wm_ratio=0.5"]
     outputs: ["{out}/v1_img/checkpoints/last"]
   # The VQ lever: a foreground-weighted reconstruction loss (object pixels weigh 1 + fg_weight).
   - name: tokenizers_fg
@@ -71,7 +75,7 @@ stages:
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=h1,
           "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
           "data.cache_dir={out}/cache", "train.steps={steps_h1}", "train.eval_every=100", "train.save_every=200",
-          "model.history=1"]
+          "model.history=1", "data.wm_ratio=0.5"]
     outputs: ["{out}/h1/checkpoints/last"]
   - name: train_h1_wm
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=h1_wm,
@@ -91,6 +95,14 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_{mode}"]
     outputs: ["{out}/eval/{run}_{mode}/results.json"]
+  # Steps executed per chunk (the suite-fault lever "coarse control"): the best rung re-planning after every step
+  # instead of executing the whole K = 5 chunk open loop.
+  - name: eval_h1_wm_replan1
+    run: [rynn-eval, --policy, "{out}/h1_wm/checkpoints/last", --mode, continuous, --policy-option,
+          n_action_steps=1, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}",
+          --first-init-state, "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}",
+          --out, "{out}/eval/h1_wm_replan1"]
+    outputs: ["{out}/eval/h1_wm_replan1/results.json"]
   - name: results
     builtin: results
     args:

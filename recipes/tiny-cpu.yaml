@@ -7,7 +7,7 @@ name: tiny-cpu
 out_dir: runs
 model:
   chunk_size: 5          # K
-  history: 2             # M image frames per view
+  history: 1             # M image frames per view (the h1_wm rung of docs/RESULTS.md, section 4)
   views: [agentview, wrist]
   backbone:
     kind: llama
@@ -33,7 +33,8 @@ data:
   datasets: [data/spatial]
   tokenizers: runs/tokenizers/spatial
   cache_dir: data/cache
-  wm_ratio: 0.5
+  wm_ratio: 0.2          # world-model share of the items: at 0.5 the policy learned no lateral motion in 1100
+                         # steps; at 0.2 it follows it (x correlation 0.87 against 0.38; docs/RESULTS.md, section 4)
   held_out_fraction: 0.1
   num_workers: 0
 train:
