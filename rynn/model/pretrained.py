@@ -17,7 +17,7 @@ from safetensors.torch import load_file, save_file
 from transformers import PretrainedConfig
 
 from rynn.config import save_json
-from rynn.model.backbone import load_backbone_config
+from rynn.model.backbone import backbone_hf_config, load_backbone_config
 from rynn.model.config import RynnConfig
 
 if TYPE_CHECKING:
@@ -39,10 +39,10 @@ class ModelFolderError(ValueError):
     """A model folder's file is missing, unreadable or malformed; the message names the file (and the field)."""
 
 
-# The sizes a from-scratch backbone's transformers config must agree on with config.json's backbone section.
-_BACKBONE_FIELDS = (("hidden_size", "hidden_size"), ("num_layers", "num_hidden_layers"),
-                    ("num_heads", "num_attention_heads"), ("intermediate_size", "intermediate_size"),
-                    ("max_position_embeddings", "max_position_embeddings"))
+# The sizes a from-scratch backbone's transformers config must agree on with the one config.json's backbone
+# section builds (rynn.model.backbone.backbone_hf_config).
+_BACKBONE_SIZES = ("vocab_size", "hidden_size", "num_hidden_layers", "num_attention_heads", "num_key_value_heads",
+                   "intermediate_size", "max_position_embeddings")
 
 
 def save_pretrained(
@@ -146,38 +146,24 @@ def _read_backbone_config(folder: Path, config: RynnConfig) -> PretrainedConfig:
         raise CheckpointMismatchError(f"{path} has vocab_size {data.get('vocab_size')} but config.json has "
                                       f"{config.vocab_size}")
     if config.backbone.kind != "pretrained":
-        for ours, theirs in _BACKBONE_FIELDS:
-            if data.get(theirs) != getattr(config.backbone, ours):
+        implied = backbone_hf_config(config.backbone, config.vocab_size)
+        for key in _BACKBONE_SIZES:
+            if data.get(key) != getattr(implied, key):
                 raise CheckpointMismatchError(
-                    f"{path} has {theirs} {data.get(theirs)} but config.json has backbone.{ours} "
-                    f"{getattr(config.backbone, ours)}: the two must agree")
+                    f"{path} has {key} {data.get(key)} but config.json's backbone section implies "
+                    f"{getattr(implied, key)}: the two must agree")
     return hf_config
 
 
 def _weight_shapes(path: Path) -> dict[str, tuple[int, ...]]:
-    """Every tensor's shape from the safetensors header, after checking that the file is complete."""
-    import json
-    import struct
+    """Every tensor's shape from the safetensors header; safetensors refuses a truncated or padded file."""
+    from safetensors import SafetensorError, safe_open
 
-    size = path.stat().st_size
     try:
-        with path.open("rb") as f:
-            (n,) = struct.unpack("<Q", f.read(8))
-            if n <= 0 or 8 + n > size:
-                raise ValueError(f"header of {n} bytes in a {size}-byte file")
-            header = json.loads(f.read(n))
-    except (struct.error, ValueError, UnicodeDecodeError) as exc:
-        raise ModelFolderError(f"{path}: not a safetensors file or truncated ({exc})") from None
-    header.pop("__metadata__", None)
-    try:
-        end = max((int(v["data_offsets"][1]) for v in header.values()), default=0)
-        shapes = {k: tuple(int(d) for d in v["shape"]) for k, v in header.items()}
-    except (TypeError, KeyError, ValueError) as exc:
-        raise ModelFolderError(f"{path}: malformed safetensors header ({exc})") from None
-    if 8 + n + end != size:
-        raise ModelFolderError(f"{path}: truncated or padded: the header describes {8 + n + end} bytes, the file "
-                               f"has {size}")
-    return shapes
+        with safe_open(str(path), framework="pt") as f:
+            return {k: tuple(f.get_slice(k).get_shape()) for k in f.keys()}
+    except (SafetensorError, OSError) as exc:
+        raise ModelFolderError(f"{path}: not a complete safetensors file ({exc})") from None
 
 
 def load_verified_tokenizers(folder: Path, config: RynnConfig) -> TokenizerSet | None:

@@ -27,9 +27,9 @@ def _truncate(d: Path) -> None:
 
 
 BREAKS = {
-    "truncated weights": (_truncate, ModelFolderError, r"model\.safetensors: truncated"),
+    "truncated weights": (_truncate, ModelFolderError, r"model\.safetensors: not a complete safetensors file"),
     "random weights": (lambda d: (d / "model.safetensors").write_bytes(os.urandom(4096)), ModelFolderError,
-                       r"model\.safetensors: not a safetensors file"),
+                       r"model\.safetensors: not a complete safetensors file"),
     "invalid JSON": (lambda d: (d / "config.json").write_text((d / "config.json").read_text()[:-4]),
                      ModelFolderError, r"config\.json: invalid JSON at line \d+"),
     "a wrong-typed field": (lambda d: _edit_json(d / "config.json", lambda c: c.update(chunk_size="three")),
@@ -39,11 +39,11 @@ BREAKS = {
         CheckpointMismatchError, r"tensor action_head\.queries has shape \[\d+, \d+\] but .*config\.json implies"),
     "a backbone section that disagrees": (
         lambda d: _edit_json(d / "config.json", lambda c: c["backbone"].update(intermediate_size=999)),
-        CheckpointMismatchError, r"backbone/config\.json has intermediate_size \d+ but config\.json has "
-                                 r"backbone\.intermediate_size 999"),
+        CheckpointMismatchError, r"backbone/config\.json has intermediate_size \d+ but config\.json's backbone "
+                                 r"section implies 999"),
     "a backbone config that disagrees": (
         lambda d: _edit_json(d / "backbone" / "config.json", lambda c: c.update(num_hidden_layers=7)),
-        CheckpointMismatchError, r"num_hidden_layers 7 but config\.json has backbone\.num_layers"),
+        CheckpointMismatchError, r"num_hidden_layers 7 but config\.json's backbone section implies 2"),
 }
 
 
