@@ -29,8 +29,6 @@ EXIT_USAGE, EXIT_INTERRUPTED = 2, 130
 def one_line(exc: BaseException) -> str:
     """The first line of an error's message (which names the bad value); the type's name if it has none."""
     text = str(exc).strip()
-    if isinstance(exc, KeyError) and text.startswith("'"):
-        text = text.strip("'")
     return text.splitlines()[0] if text else type(exc).__name__
 
 

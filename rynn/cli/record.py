@@ -37,9 +37,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the rynn-record console script (errors: rynn.cli._startup.run_cli)."""
-    args = list(sys.argv[1:] if argv is None else argv)
-    out = next((args[i + 1] for i, a in enumerate(args[:-1]) if a == "--out"), "the output folder")
-    return run_cli("rynn-record", _main, args, interrupted=f"interrupted; rerun with --resume to continue in {out}")
+    return run_cli("rynn-record", _main, argv, interrupted="interrupted; rerun the same command with --resume to "
+                                                             "continue in its --out folder")
 
 
 def _main(argv: list[str]) -> int:

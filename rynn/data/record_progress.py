@@ -188,25 +188,28 @@ def check_consistency(root: str | Path, progress: Progress | None = None) -> Non
     root = Path(root)
     try:
         info = json.loads((root / "meta" / "info.json").read_text())
-        index = [pq.read_table(p, columns=["episode_index", "length"]) for p in
-                 sorted((root / "meta" / "episodes").rglob("*.parquet"))]
-        data = [pq.read_table(p, columns=["episode_index"]) for p in sorted((root / "data").rglob("*.parquet"))]
+        index = [pq.read_table(p, columns=["episode_index", "length", "data/chunk_index", "data/file_index"])
+                 for p in sorted((root / "meta" / "episodes").rglob("*.parquet"))]
+        # Frame counts from the data files' footers: their columns are never read.
+        data_rows = {str(p.relative_to(root)): pq.ParquetFile(p).metadata.num_rows
+                     for p in sorted((root / "data").rglob("*.parquet"))}
     except (OSError, ValueError, KeyError) as exc:
         raise IncompleteRecordingError(f"the recording at {str(root)!r} is damaged: {exc}") from None
     episodes = sorted(int(e) for t in index for e in t.column("episode_index").to_pylist())
     index_frames = sum(int(n) for t in index for n in t.column("length").to_pylist())
-    data_episodes = sorted({int(e) for t in data for e in t.column("episode_index").to_pylist()})
-    data_frames = sum(t.num_rows for t in data)
+    referenced = {info["data_path"].format(chunk_index=int(c), file_index=int(f)) for t in index for c, f in
+                  zip(t.column("data/chunk_index").to_pylist(), t.column("data/file_index").to_pylist(), strict=True)}
     faults = []
     if info.get("total_episodes") != len(episodes):
         faults.append(f"info.json says {info.get('total_episodes')} episodes, the episode index has {len(episodes)}")
     if episodes != list(range(len(episodes))):
         faults.append(f"episode numbers are not 0..{len(episodes) - 1} (gaps or repeats)")
-    if data_episodes != episodes:
-        faults.append(f"the data files hold episodes {_span(data_episodes)}, the index {_span(episodes)}")
-    if not info.get("total_frames") == index_frames == data_frames:
+    if referenced != set(data_rows):
+        faults.append(f"the episode index and the data files disagree: missing {sorted(referenced - set(data_rows))}, "
+                      f"not indexed {sorted(set(data_rows) - referenced)}")
+    if not info.get("total_frames") == index_frames == sum(data_rows.values()):
         faults.append(f"frames: info.json {info.get('total_frames')}, episode index {index_frames}, "
-                      f"data files {data_frames}")
+                      f"data files {sum(data_rows.values())}")
     if progress is not None:
         if progress.saved_episodes != len(episodes):
             faults.append(f"{PROGRESS_FILE} committed {progress.saved_episodes} demos, the dataset has "
@@ -216,7 +219,3 @@ def check_consistency(root: str | Path, progress: Progress | None = None) -> Non
     if faults:
         raise IncompleteRecordingError(f"the recording at {str(root)!r} is inconsistent: " + "; ".join(faults)
                                        + ". Record it again (or --resume, if it was interrupted)")
-
-
-def _span(values: list[int]) -> str:
-    return f"{values[0]}..{values[-1]} ({len(values)})" if values else "none"

@@ -52,9 +52,13 @@ def _load(folder: str, device: str | None) -> tuple[Any, Any, Any]:
     from rynn.policy import sample_config_of
 
     model, tokenizers = load_pretrained(folder)
+    _require_tokenizers(folder, tokenizers)
+    return model, tokenizers, sample_config_of(Path(folder), model)
+
+
+def _require_tokenizers(folder: str | Path, tokenizers: Any) -> None:
     if tokenizers is None:
         raise ValueError(f"{folder} has no tokenizers/: a policy needs the checkpoint's own tokenizers")
-    return model, tokenizers, sample_config_of(Path(folder), model)
 
 
 @dataclass(frozen=True)
@@ -105,8 +109,7 @@ def checkpoint_loader(path: Path, options: Mapping[str, Any]) -> CheckpointPolic
     # (config, backbone config, weights header and shapes, tokenizers) once before any episode starts.
     config = PolicyConfig(**{k: v for k, v in opts if k not in ("device", "threads")})
     model_config, _, tokenizers = check_model_folder(path)
-    if tokenizers is None:
-        raise ValueError(f"{path} has no tokenizers/: a policy needs the checkpoint's own tokenizers")
+    _require_tokenizers(path, tokenizers)
     if config.mode == "continuous" and not model_config.head.enabled:
         raise ValueError(f"{path} has no continuous action head: use --mode discrete")
     return CheckpointPolicyFactory(str(path.resolve()), opts, trained_image_size(path))

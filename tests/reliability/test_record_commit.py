@@ -86,6 +86,6 @@ def test_check_recording_finds_a_folder_whose_parts_disagree(tmp_path):
     check_recording(out)
     last = sorted((out / "data").rglob("*.parquet"))[-1]
     shutil.move(last, tmp_path / "moved.parquet")  # a data file gone: its episodes and frames are missing
-    with pytest.raises(IncompleteRecordingError, match="the data files hold episodes"):
+    with pytest.raises(IncompleteRecordingError, match=r"the episode index and the data files disagree: missing \['data/"):
         check_recording(out)
     assert Progress.load(out) is not None and (out / PROGRESS_FILE).is_file()
