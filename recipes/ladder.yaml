@@ -83,6 +83,17 @@ stages:
           "data.cache_dir={out}/cache", "train.steps={steps_h1}", "train.eval_every=100", "train.save_every=200",
           "model.history=1", "data.wm_ratio=0.2"]
     outputs: ["{out}/h1_wm/checkpoints/last"]
+  # Recoveries in the demos (DART): h1_wm trained on the clean demos plus demos whose executed motion was noised
+  # (labels stay the expert's clean action), with the plain VQ (dart) and the foreground-weighted VQ (dart_fg).
+  # The pair runs side by side like the rungs before it:
+  #   rynn-pipeline recipes/ladder.yaml --only train_dart,train_dart_fg
+  - name: "train_{name}"
+    foreach: [{name: [dart], tok: [tokenizers], cache: [cache]}, {name: [dart_fg], tok: [tokenizers_fg], cache: [cache_fg]}]
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", "name={name}",
+          "out_dir={out}", "data.datasets=[{out}/data/{suite},{out}/data/{suite}_dart]", "data.tokenizers={out}/{tok}",
+          "data.cache_dir={out}/{cache}", "train.steps={steps_h1}", "train.eval_every=100", "train.save_every=200",
+          "model.history=1", "data.wm_ratio=0.2"]
+    outputs: ["{out}/{name}/checkpoints/last"]
   - name: "eval_{name}"
     foreach: [{name: [expert, random]}]
     run: [rynn-eval, --policy, "{name}", --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}",
@@ -90,7 +101,7 @@ stages:
           --image-size, "{image_size}", --out, "{out}/eval/{name}"]
     outputs: ["{out}/eval/{name}/results.json"]
   - name: "eval_{run}_{mode}"
-    foreach: [{run: [v1, v1_img, h1, h1_wm], mode: [continuous, discrete]}]
+    foreach: [{run: [v1, v1_img, h1, h1_wm, dart, dart_fg], mode: [continuous, discrete]}]
     run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, "{mode}", --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_{mode}"]

@@ -34,10 +34,18 @@ def cases(tmp: Path) -> list[tuple[str, object, list[str], str]]:
         ("imagine: no such checkpoint", imagine.main, ["--checkpoint", str(tmp / "nockpt"), "--out", str(tmp / "i")],
          "nockpt"),
         ("pipeline: no such recipe", demo.main, [str(tmp / "missing.yaml")], "missing.yaml"),
+        ("pipeline: a recipe that is not valid YAML", demo.main, [str(broken_yaml(tmp))], "line 2, column"),
     ]
 
 
-@pytest.mark.parametrize("index", range(10))
+def broken_yaml(tmp: Path) -> Path:
+    """A recipe with an unquoted `{...}` inside a flow list, the slip a hand-edited recipe makes."""
+    path = tmp / "broken.yaml"
+    path.write_text("stages:\n  - run: [rynn-eval, name={name}, x]\n")
+    return path
+
+
+@pytest.mark.parametrize("index", range(11))
 def test_expected_errors_are_one_line_and_exit_2(index, tmp_path, capsys):
     name, main, argv, needle = cases(tmp_path)[index]
     status = main(argv)
