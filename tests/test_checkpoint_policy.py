@@ -77,11 +77,10 @@ def test_eval_on_a_checkpoint_writes_reports_and_video(checkpoint, tmp_path):
     assert results["config"]["image_size"] == TINY_SPEC.image_size  # the size the checkpoint was trained on
     assert (out / RESULTS_MD).read_text().strip() and (out / SUCCESS_PNG).stat().st_size > 0
     assert len(list((out / VIDEOS_DIR).glob("*.mp4"))) == 1
-    steps = sum(e["steps"] for e in results["episodes"]) if "episodes" in results else None
+    steps = sum(e["steps"] for e in results["episodes"])
     lat = summary["latency"]
     assert 0 < lat["per_chunk"]["n"] < lat["per_action"]["n"]  # the chunk counter reached the harness
-    if steps is not None:
-        assert lat["per_action"]["n"] == steps and lat["per_chunk"]["n"] == -(-steps // TINY_SPEC.chunk_size)
+    assert lat["per_action"]["n"] == steps and lat["per_chunk"]["n"] == -(-steps // TINY_SPEC.chunk_size)
 
 
 def test_eval_renders_at_the_checkpoints_size_and_refuses_another(checkpoint, tmp_path):

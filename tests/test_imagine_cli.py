@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import imageio.v3 as iio
+import numpy as np
 
 from rynn.cli.imagine import main
 from rynn.imagination import METRICS_JSON, STRIP_PNG, VIDEO_MP4, frame_scores
@@ -27,9 +28,14 @@ def test_imagine_writes_strip_video_and_metrics(tiny_checkpoint, tmp_path):
             for view in metrics["views"]:
                 assert len(metrics[row]["per_view"][view][metric]) == HORIZON
     assert all(-1.0 <= s <= 1.0 for s in metrics["imagined"]["mean"]["ssim"])
-    assert 0 <= metrics["summary"]["horizons_beating_copy_last_frame_psnr"] <= HORIZON
-    assert 0 <= metrics["summary"]["horizons_beating_copy_last_frame_vq_psnr"] <= HORIZON
-    assert metrics["summary"]["vq_recon"]["psnr"] is not None
+    imagined = metrics["imagined"]["mean"]["psnr"]
+    for base in ("copy_last_frame", "copy_last_frame_vq"):  # the summary counts what the rows say
+        beats = sum(a > b for a, b in zip(imagined, metrics[base]["mean"]["psnr"], strict=True))
+        assert metrics["summary"][f"horizons_beating_{base}_psnr"] == beats
+    # the VQ reconstruction of the true frames is a real image of them, not noise (a random model's imagination
+    # may be anything; its tokenizer was trained on the suite's frames)
+    recon = metrics["summary"]["vq_recon"]["psnr"]
+    assert 10.0 < recon < 60.0 and recon == np.mean(metrics["vq_recon"]["mean"]["psnr"])
     strip = iio.imread(out / STRIP_PNG)
     assert strip.ndim == 3 and strip.shape[0] > 100 and strip.shape[1] > 100
     assert (out / VIDEO_MP4).stat().st_size > 0
@@ -42,8 +48,6 @@ def test_bad_horizon_and_missing_checkpoint(tmp_path, capsys):
 
 
 def test_frame_scores_perfect_and_noisy():
-    import numpy as np
-
     rng = np.random.default_rng(0)
     frames = rng.integers(0, 256, size=(2, 32, 32, 3), dtype=np.uint8)
     same = frame_scores(frames, frames)

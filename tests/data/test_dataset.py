@@ -94,13 +94,23 @@ def test_collate_pads_to_the_longest_and_follows_the_contract(synthetic_source, 
     assert build_attention_mask(batch["segment_ids"]).shape == (2, 1, t, t)
 
 
-def test_dataloader_with_workers_yields_batches(synthetic_source, token_cache, builder, tiny_tokenizers):
+def test_dataloader_with_workers_yields_the_same_batches(synthetic_source, token_cache, builder, tiny_tokenizers):
+    """Two worker processes (spawned: this test process may have rendered with EGL) give the batches the main
+    process gives, in the same order: the dataset pickles into the workers and reopens its cache there."""
     ds = MixedDataset(synthetic_source, token_cache, builder, wm_ratio=0.5, seed=0)
-    loader = torch.utils.data.DataLoader(ds, batch_size=4, shuffle=True, collate_fn=Collator(
-        tiny_tokenizers.vocab.special("pad")), generator=torch.Generator().manual_seed(0))
-    batch = next(iter(loader))
-    assert batch["input_ids"].shape[0] == 4
-    assert int(batch["input_ids"].max()) < len(tiny_tokenizers.vocab)
+
+    def batches(workers: int) -> list[dict[str, torch.Tensor]]:
+        loader = torch.utils.data.DataLoader(
+            ds, batch_size=4, shuffle=True, collate_fn=Collator(tiny_tokenizers.vocab.special("pad")),
+            generator=torch.Generator().manual_seed(0), num_workers=workers,
+            multiprocessing_context="spawn" if workers else None)
+        return [b for b, _ in zip(loader, range(3))]
+
+    here, there = batches(0), batches(2)
+    assert len(there) == 3 and there[0]["input_ids"].shape[0] == 4
+    for a, b in zip(here, there, strict=True):
+        assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    assert int(there[0]["input_ids"].max()) < len(tiny_tokenizers.vocab)
 
 
 def test_bad_arguments(synthetic_source, token_cache, builder):

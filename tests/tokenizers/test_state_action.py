@@ -54,7 +54,10 @@ def test_gripper_is_kept_as_is_and_stats_use_quantiles_when_asked(data):
     assert np.allclose(tok.normalize("action", actions)[:, 6], actions[:, 6])
     q = StateActionTokenizer.fit(states, actions, StateActionConfig(stats="quantile"))
     assert np.allclose(q.stats["state"].low, np.quantile(states, 0.01, axis=0))
-    assert q.encode("state", states) is not None and q.clip_counts["state"] > 0
+    outside = (states < q.stats["state"].low) | (states > q.stats["state"].high)
+    bins = q.encode("state", states)
+    assert bins.shape == states.shape and q.clip_counts["state"] == int(outside.sum()) > 0
+    assert set(np.unique(bins[outside])) <= {0, 255}  # a value beyond the 1%/99% quantiles lands in an end bin
 
 
 def test_normalize_unnormalize_are_inverse_and_constant_dims_are_safe(data):

@@ -53,7 +53,7 @@ def test_resize_maps_any_size_to_the_configured_one(vq):
     assert small.shape == (2, 32, 32, 3) and small.dtype == np.uint8
     assert np.allclose(small.mean(), big.mean(), atol=2)
     assert vq.resize(_images(1, 16)[0]).shape == (1, 32, 32, 3)
-    assert vq.resize(small) is not None and np.array_equal(vq.resize(small), small)
+    assert np.array_equal(vq.resize(small), small)  # already the configured size: unchanged
 
 
 def test_save_load_round_trip_gives_identical_codes_and_images(vq, tmp_path):
