@@ -4,7 +4,7 @@ import multiprocessing
 
 import numpy as np
 import pytest
-from record_fakes import IMAGE, CrashingExpertFactory, make_env, make_expert, record_then_crash
+from fixtures.record_fakes import IMAGE, CrashingExpertFactory, make_env, make_expert, record_then_crash
 
 from rynn.constants import ACTION, OBS_STATE, TASK, image_key
 from rynn.data.record import RecordConfig, is_noop, record

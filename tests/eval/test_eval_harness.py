@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 import pytest
-from fake_env import MAX_STEPS, SUCCESS_STEPS, chunking_factory, make_fake_env
+from fixtures.fake_env import MAX_STEPS, SUCCESS_STEPS, chunking_factory, make_fake_env
 
 from rynn.eval.episode import FAIL_NONFINITE, FAIL_TIMEOUT, FAIL_UNSTABLE, EpisodeSpec, episode_seed
 from rynn.eval.harness import FAIL_WORKER_DIED, run_episodes

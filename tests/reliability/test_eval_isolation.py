@@ -3,18 +3,12 @@ cause), the pool is rebuilt and the other episodes run; a policy calling sys.exi
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "eval"))  # fake_env, importable by spawned workers
-
-from fake_env import SUCCESS_STEPS, exiting_factory, make_fake_env  # noqa: E402
-
-from rynn.eval.episode import EpisodeSpec  # noqa: E402
-from rynn.eval.harness import FAIL_WORKER_DIED, run_episodes  # noqa: E402
-from rynn.eval.policies import BuiltinPolicyFactory  # noqa: E402
+from fixtures.fake_env import SUCCESS_STEPS, exiting_factory, make_fake_env  # spawned workers import it too
+from rynn.eval.episode import EpisodeSpec
+from rynn.eval.harness import FAIL_WORKER_DIED, run_episodes
+from rynn.eval.policies import BuiltinPolicyFactory
 
 RANDOM = BuiltinPolicyFactory("random")
 

@@ -7,18 +7,14 @@ from __future__ import annotations
 import json
 import multiprocessing
 import shutil
-import sys
 from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "data"))  # record_fakes, importable by children
-
-from record_fakes import IMAGE, make_env, make_expert, record_and_die_in_commit  # noqa: E402
-
-from rynn.data.record import RecordConfig, record  # noqa: E402
-from rynn.data.record_progress import (  # noqa: E402
+from fixtures.record_fakes import IMAGE, make_env, make_expert, record_and_die_in_commit  # children import it too
+from rynn.data.record import RecordConfig, record
+from rynn.data.record_progress import (
     COMMIT_STEPS, PROGRESS_FILE, IncompleteRecordingError, Progress, check_recording,
 )
 

@@ -58,7 +58,7 @@ def test_bad_arguments_are_named(tmp_path, capsys, args, message):
 
 
 def test_checkpoint_folder_goes_through_a_registered_loader(tmp_path, monkeypatch):
-    from fake_env import ChunkingPolicy
+    from fixtures.fake_env import ChunkingPolicy
 
     from rynn.eval import policies
 

@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fixtures.rynn_data import synthetic_dataset  # noqa: F401
 from rynn.cli import tokenize as tokenize_cli
 from rynn.cli import tokenizer as tokenizer_cli
 from rynn.config import ConfigError
