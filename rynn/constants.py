@@ -26,6 +26,12 @@ ACTION_DIM = 7  # delta position (3), delta axis-angle (3), gripper (1)
 KIND_VLA = 0
 KIND_WM = 1
 
+# Keys of a collated training batch (docs/CONTRACTS.md): the data pipeline writes them, the model and loop read them.
+INPUT_IDS, LABELS, SEGMENT_IDS, KIND, ACTIONS, ACTION_MASK = (
+    "input_ids", "labels", "segment_ids", "kind", "actions", "action_mask",
+)
+BATCH_KEYS = (INPUT_IDS, LABELS, SEGMENT_IDS, KIND, ACTIONS, ACTION_MASK)
+
 # Per-token segment ids of a sample (used by the action-attention mask and the heads).
 # SEG_PAD: padding, never attended. SEG_PROMPT: everything a sample conditions on (specials, text, state,
 # input images, a world-model sample's input action). SEG_TARGET: generated tokens that attend causally as

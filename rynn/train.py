@@ -28,7 +28,7 @@ from tqdm.auto import tqdm
 from transformers import get_cosine_with_min_lr_schedule_with_warmup
 
 from rynn.config import ConfigError, load_config
-from rynn.constants import SEG_PAD
+from rynn.constants import SEG_PAD, SEGMENT_IDS
 from rynn.model import checkpoints as ckpt
 from rynn.model.config import RynnConfig
 from rynn.model.image_embed import codebook_vectors, with_tokenizer_layout
@@ -268,7 +268,7 @@ def train_step(run: Run, batches: Iterator[dict]) -> tuple[dict[str, float], int
     tokens = 0
     for micro in range(cfg.grad_accum):
         batch = _to_device(next(batches), acc.device)
-        tokens += int((batch["segment_ids"] != SEG_PAD).sum())
+        tokens += int((batch[SEGMENT_IDS] != SEG_PAD).sum())
         sync = micro == cfg.grad_accum - 1
         with acc.no_sync(run.model) if not sync else nullcontext():
             loss, logs = run.model(batch)

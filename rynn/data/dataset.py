@@ -8,16 +8,12 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from rynn.constants import IGNORE_INDEX, KIND_VLA, KIND_WM, SEG_PAD
+from rynn.constants import (
+    ACTION_MASK, ACTIONS, IGNORE_INDEX, INPUT_IDS, KIND, KIND_VLA, KIND_WM, LABELS, SEG_PAD, SEGMENT_IDS,
+)
 from rynn.data.cache import TokenCache
 from rynn.data.lerobot_io import LeRobotSource
 from rynn.data.samples import Sample, SampleBuilder, chunk_indices, history_indices
-
-# Keys of a collated batch (docs/CONTRACTS.md).
-INPUT_IDS, LABELS, SEGMENT_IDS, KIND, ACTIONS, ACTION_MASK = (
-    "input_ids", "labels", "segment_ids", "kind", "actions", "action_mask",
-)
-
 
 def split_episodes(num_episodes: int, val_fraction: float, seed: int) -> tuple[list[int], list[int]]:
     """Seeded train/val split of episode positions 0..num_episodes-1 (disjoint, sorted, val non-empty if asked)."""

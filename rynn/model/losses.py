@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 import torch.nn.functional as F
 
-BATCH_KEYS = ("input_ids", "labels", "segment_ids", "kind", "actions", "action_mask")
+from rynn.constants import ACTION_MASK, ACTIONS, BATCH_KEYS, INPUT_IDS, LABELS, SEGMENT_IDS
 
 
 class BadBatchError(ValueError):
@@ -46,22 +46,22 @@ def check_batch(batch: dict[str, torch.Tensor], vocab_size: int, chunk_size: int
     missing = [k for k in BATCH_KEYS if k not in batch]
     if missing:
         raise BadBatchError(f"batch is missing key(s) {missing}; has {sorted(batch)}")
-    ids = batch["input_ids"]
+    ids = batch[INPUT_IDS]
     b, t = ids.shape
-    for key in ("labels", "segment_ids"):
+    for key in (LABELS, SEGMENT_IDS):
         if tuple(batch[key].shape) != (b, t):
             raise BadBatchError(f"batch[{key!r}] has shape {tuple(batch[key].shape)}, expected {(b, t)}")
-    if tuple(batch["actions"].shape) != (b, chunk_size, action_dim):
+    if tuple(batch[ACTIONS].shape) != (b, chunk_size, action_dim):
         raise BadBatchError(
-            f"batch['actions'] has shape {tuple(batch['actions'].shape)}, expected {(b, chunk_size, action_dim)} "
+            f"batch[{ACTIONS!r}] has shape {tuple(batch[ACTIONS].shape)}, expected {(b, chunk_size, action_dim)} "
             "(batch, chunk_size K, action_dim)"
         )
-    if tuple(batch["action_mask"].shape) != (b, chunk_size):
-        shape = tuple(batch["action_mask"].shape)
-        raise BadBatchError(f"batch['action_mask'] has shape {shape}, expected {(b, chunk_size)}")
+    if tuple(batch[ACTION_MASK].shape) != (b, chunk_size):
+        shape = tuple(batch[ACTION_MASK].shape)
+        raise BadBatchError(f"batch[{ACTION_MASK!r}] has shape {shape}, expected {(b, chunk_size)}")
     lo, hi = int(ids.min()), int(ids.max())
     if lo < 0 or hi >= vocab_size:
         raise BadBatchError(f"input_ids must lie in [0, {vocab_size}) (the model's vocabulary), got [{lo}, {hi}]")
-    if not torch.isfinite(batch["actions"]).all():
-        bad = (~torch.isfinite(batch["actions"])).nonzero()[0].tolist()
-        raise BadBatchError(f"batch['actions'] holds NaN/inf, first at (sample, step, dim) = {tuple(bad)}")
+    if not torch.isfinite(batch[ACTIONS]).all():
+        bad = (~torch.isfinite(batch[ACTIONS])).nonzero()[0].tolist()
+        raise BadBatchError(f"batch[{ACTIONS!r}] holds NaN/inf, first at (sample, step, dim) = {tuple(bad)}")

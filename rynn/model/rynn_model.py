@@ -14,7 +14,9 @@ import torch
 from torch import nn
 from transformers import PretrainedConfig, PreTrainedModel
 
-from rynn.constants import IGNORE_INDEX, KIND_VLA, SEG_PROMPT
+from rynn.constants import (
+    ACTION_MASK, ACTIONS, IGNORE_INDEX, INPUT_IDS, KIND, KIND_VLA, LABELS, SEG_PROMPT, SEGMENT_IDS,
+)
 from rynn.model import backbone as bb
 from rynn.model.config import RynnConfig
 from rynn.model.continuous_head import ContinuousActionHead
@@ -104,15 +106,15 @@ class RynnModel(nn.Module):
         """The unified loss of a collated batch (docs/CONTRACTS.md) and its separate terms as floats."""
         cfg = self.config
         check_batch(batch, cfg.vocab_size, cfg.chunk_size, cfg.action_dim)
-        hidden = self.hidden_states(batch["input_ids"], batch["segment_ids"])  # (B, T, D)
+        hidden = self.hidden_states(batch[INPUT_IDS], batch[SEGMENT_IDS])  # (B, T, D)
         terms = self._discrete_terms(hidden, batch)
         loss = cfg.loss.w_action * terms["action_ce"] + cfg.loss.w_img * terms["image_ce"]
         if cfg.loss.z_loss > 0:
             loss = loss + cfg.loss.z_loss * terms["z"]
         if self.action_head is not None:
-            pred = self.continuous_actions(hidden, batch["segment_ids"])  # (B, K, A)
-            step_mask = batch["action_mask"] & (batch["kind"] == KIND_VLA)[:, None]  # (B, K)
-            terms["action_l1"] = l1_loss(pred, batch["actions"], step_mask)
+            pred = self.continuous_actions(hidden, batch[SEGMENT_IDS])  # (B, K, A)
+            step_mask = batch[ACTION_MASK] & (batch[KIND] == KIND_VLA)[:, None]  # (B, K)
+            terms["action_l1"] = l1_loss(pred, batch[ACTIONS], step_mask)
             loss = loss + cfg.loss.alpha * terms["action_l1"]
         names = ["acc/action_token" if k == "action_acc" else f"loss/{k}" for k in terms] + ["loss/total"]
         values = torch.stack([v.detach().float() for v in [*terms.values(), loss]]).tolist()  # one device sync
@@ -120,10 +122,10 @@ class RynnModel(nn.Module):
 
     def _discrete_terms(self, hidden: torch.Tensor, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         """CE terms at labelled positions only (logits are never built for the whole sequence)."""
-        labels = batch["labels"][:, 1:]  # (B, T-1): position t predicts token t+1
+        labels = batch[LABELS][:, 1:]  # (B, T-1): position t predicts token t+1
         selected = labels != IGNORE_INDEX  # (B, T-1)
         logits = self.logits(hidden[:, :-1][selected])  # (N, V)
-        is_vla = (batch["kind"] == KIND_VLA)[:, None].expand_as(selected)[selected]  # (N,)
+        is_vla = (batch[KIND] == KIND_VLA)[:, None].expand_as(selected)[selected]  # (N,)
         return token_losses(logits, labels[selected], is_vla)
 
     def _compute_dtype(self, device: torch.device) -> torch.dtype:
