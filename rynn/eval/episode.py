@@ -28,6 +28,7 @@ FAIL_NONFINITE = "physics: non-finite state"
 FAIL_TERMINATED = "terminated without success"
 FAIL_UNSTABLE = "physics: MuJoCo reported an unstable simulation (bad qpos/qvel/qacc) and reset it"
 SEED_MASK = 2**31 - 1
+LATENCY_DTYPE = np.float32  # per-call policy timings of an episode
 
 
 @dataclass(frozen=True)
@@ -53,8 +54,10 @@ class EpisodeResult:
     failure: str | None
     digest: str  # sha256 prefix of every action taken and the final state: equal digests = identical rollouts
     wall_time_s: float
-    action_latencies_s: list[float] = field(default_factory=list, repr=False)
-    chunk_latencies_s: list[float] = field(default_factory=list, repr=False)
+    # float32 arrays, not lists of Python floats: the parent keeps every episode's timings for the report, and
+    # a float object per call grew it by 11 KB an episode (the 2000-episode soak, docs/EVAL.md)
+    action_latencies_s: np.ndarray = field(default_factory=lambda: np.zeros(0, LATENCY_DTYPE), repr=False)
+    chunk_latencies_s: np.ndarray = field(default_factory=lambda: np.zeros(0, LATENCY_DTYPE), repr=False)
 
     def record(self) -> dict[str, Any]:
         """The JSON record of this episode (timings summarised, not listed)."""
@@ -67,7 +70,7 @@ class EpisodeResult:
             "steps": self.steps,
             "failure": self.failure,
             "digest": self.digest,
-            "policy_time_s": float(sum(self.action_latencies_s)),
+            "policy_time_s": float(np.sum(self.action_latencies_s, dtype=np.float64)),
             "wall_time_s": self.wall_time_s,
         }
 
@@ -205,6 +208,6 @@ def run_episode(env: gym.Env, policy: Policy, spec: EpisodeSpec, seed: int) -> E
         failure=rollout.failure,
         digest=rollout.hasher.hexdigest()[:16],
         wall_time_s=time.perf_counter() - start,
-        action_latencies_s=rollout.action_latencies,
-        chunk_latencies_s=rollout.chunk_latencies,
+        action_latencies_s=np.asarray(rollout.action_latencies, LATENCY_DTYPE),
+        chunk_latencies_s=np.asarray(rollout.chunk_latencies, LATENCY_DTYPE),
     )

@@ -39,9 +39,9 @@ def _task_summary(results: Sequence[EpisodeResult], name: str) -> dict[str, Any]
 
 def latency_report(results: Sequence[EpisodeResult]) -> dict[str, Any]:
     """Policy latency per action and per chunk (p50/p95 ms) and actions per second of policy time."""
-    actions = [t for r in results for t in r.action_latencies_s]
-    chunks = [t for r in results for t in r.chunk_latencies_s]
-    policy_time = float(sum(actions))
+    actions = np.concatenate([np.zeros(0), *(r.action_latencies_s for r in results)])  # float64 (calls,)
+    chunks = np.concatenate([np.zeros(0), *(r.chunk_latencies_s for r in results)])
+    policy_time = float(actions.sum())
     wall = float(sum(r.wall_time_s for r in results))
     return {
         "per_action": latency_summary(actions),

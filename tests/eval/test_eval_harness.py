@@ -9,7 +9,7 @@ from fixtures.fake_env import MAX_STEPS, SUCCESS_STEPS, chunking_factory, make_f
 from rynn.eval.episode import FAIL_NONFINITE, FAIL_TIMEOUT, FAIL_UNSTABLE, EpisodeSpec, episode_seed
 from rynn.eval.harness import FAIL_WORKER_DIED, run_episodes
 from rynn.eval.policies import BuiltinPolicyFactory
-from rynn.eval.report import markdown_table, summarize, write_reports
+from rynn.eval.report import latency_report, markdown_table, summarize, write_reports
 
 RANDOM = BuiltinPolicyFactory("random")
 
@@ -53,6 +53,17 @@ def test_chunk_latency_counts_only_new_chunks():
     (result,) = run_episodes([EpisodeSpec("fake", 1, 0)], chunking_factory, make_fake_env, progress=False)
     assert len(result.action_latencies_s) == MAX_STEPS
     assert len(result.chunk_latencies_s) == int(np.ceil(MAX_STEPS / 3))
+
+
+def test_an_episode_keeps_its_timings_in_four_bytes_a_call():
+    """The parent keeps every episode's timings until the report: as Python floats (32 bytes a call with the list
+    slot) the 2000-episode soak's parent grew by 23 MiB, linearly; float32 arrays keep 4 bytes a call."""
+    (result,) = run_episodes([EpisodeSpec("fake", 1, 0)], chunking_factory, make_fake_env, progress=False)
+    lat = result.action_latencies_s
+    assert isinstance(lat, np.ndarray) and lat.dtype == np.float32 and lat.nbytes == 4 * MAX_STEPS
+    summary = latency_report([result, result])
+    assert summary["per_action"]["n"] == 2 * MAX_STEPS
+    assert summary["policy_time_s"] == pytest.approx(2 * float(lat.astype(np.float64).sum()))
 
 
 def test_two_workers_equal_one_worker():
