@@ -46,12 +46,20 @@ stages:
     run: [rynn-tokenize, --dataset, "{out}/data/{suite}", --tokenizers, "{out}/tokenizers",
           --out, "{out}/cache/{suite}", --overwrite]
     outputs: ["{out}/cache/{suite}"]
+  # DART demos as section 5 of docs/RESULTS.md recorded them: noise on the six motion dimensions (rotation too)
   - name: record_dart
     run: [rynn-record, --suite, "{suite}", --tasks, "{tasks}", --episodes-per-task, "{episodes_per_task}",
           --image-size, "{image_size}", --workers, "{workers}", --action-noise, "{dart_sigma}",
-          --out, "{out}/data/{suite}_dart"]
+          --action-noise-dims, "0,1,2,3,4,5", --out, "{out}/data/{suite}_dart"]
     resume: [--resume]
     outputs: ["{out}/data/{suite}_dart"]
+  # The next DART lever (not yet a rung): noise on the translation only, rynn-record's default
+  - name: record_dart_xyz
+    run: [rynn-record, --suite, "{suite}", --tasks, "{tasks}", --episodes-per-task, "{episodes_per_task}",
+          --image-size, "{image_size}", --workers, "{workers}", --action-noise, "{dart_sigma}",
+          --out, "{out}/data/{suite}_dart_xyz"]
+    resume: [--resume]
+    outputs: ["{out}/data/{suite}_dart_xyz"]
   - name: train_v1
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=v1,
           "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",

@@ -13,12 +13,17 @@ import yaml
 from rynn.cli._startup import run_cli, start
 
 
-def parse_tasks(text: str) -> tuple[int, ...]:
-    """'0,3' -> (0, 3); argparse-friendly error otherwise."""
-    try:
-        return tuple(int(t) for t in text.split(",") if t.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated task ids like 0,3, got {text!r}") from None
+def int_list(what: str):
+    """An argparse type: '0,3' -> (0, 3), and an error naming `what` (e.g. 'task ids like 0,3') otherwise."""
+    def parse(text: str) -> tuple[int, ...]:
+        try:
+            return tuple(int(t) for t in text.split(",") if t.strip())
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected comma-separated {what}, got {text!r}") from None
+    return parse
+
+
+parse_tasks = int_list("task ids like 0,3")
 
 
 def sigterm_to_interrupt(signum: int, frame: object) -> None:

@@ -10,7 +10,7 @@ import sys
 from collections.abc import Sequence
 
 from rynn.cli._startup import run_cli, start
-from rynn.cli.eval import parse_tasks, sigterm_to_interrupt
+from rynn.cli.eval import int_list, parse_tasks, sigterm_to_interrupt
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -31,6 +31,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--action-noise", type=float, default=0.0, metavar="SIGMA",
                    help="DART: execute the expert's action plus N(0, SIGMA^2) noise on the motion dimensions and "
                         "store the clean action as the label (recorded in record_progress.json)")
+    p.add_argument("--action-noise-dims", type=int_list("action dimensions like 0,1,2"), default=None, metavar="DIMS",
+                   help="comma-separated action dimensions the DART noise goes on (default 0,1,2: the translation; "
+                        "0,1,2,3,4,5 adds the rotation)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -54,6 +57,7 @@ def _main(argv: list[str]) -> int:
         image_size=args.image_size, videos=args.videos, workers=args.workers, resume=args.resume,
         seed=args.seed, commit_every=args.commit_every, repo_id=args.repo_id,
         action_noise=args.action_noise,
+        **({} if args.action_noise_dims is None else {"action_noise_dims": args.action_noise_dims}),
     )
     summary = record(config, progress_bar=not args.quiet)
     print(json.dumps({k: v for k, v in summary.items() if k != "tasks"}))

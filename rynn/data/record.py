@@ -40,7 +40,11 @@ FPS = 20
 ROBOT_TYPE = "rynn_gripper"
 NOOP_EPS = 1e-4  # an action whose motion part has a smaller norm moves nothing
 # Settings that must match between a recording and its --resume.
-RESUME_KEYS = ("suite", "image_size", "videos", "seed", "repo_id", "action_noise")
+RESUME_KEYS = ("suite", "image_size", "videos", "seed", "repo_id", "action_noise", "action_noise_dims")
+# DART noise goes on the translation by default: noise on the rotation too tilted the gripper at every step, and the
+# expert then spent three quarters of its frames straightening it (docs/RESULTS.md, section 5)
+TRANSLATION_DIMS = (0, 1, 2)
+MOTION_DIMS = (0, 1, 2, 3, 4, 5)
 
 
 @dataclass
@@ -59,11 +63,16 @@ class RecordConfig:
     commit_every: int = 10
     repo_id: str = ""
     action_noise: float = 0.0  # DART: std of the Gaussian noise added to the executed motion (not the label)
+    action_noise_dims: tuple[int, ...] = TRANSLATION_DIMS  # the action dimensions the noise goes on
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
         if not (np.isfinite(self.action_noise) and 0.0 <= self.action_noise <= 1.0):
             raise ValueError(f"expected action_noise in [0, 1], got {self.action_noise!r}")
+        self.action_noise_dims = tuple(int(d) for d in self.action_noise_dims)
+        if not self.action_noise_dims or not set(self.action_noise_dims) <= set(MOTION_DIMS):
+            raise ValueError(f"expected action_noise_dims among the motion dimensions {list(MOTION_DIMS)} (the "
+                             f"gripper, 6, stays clean), got {list(self.action_noise_dims)}")
         self.repo_id = self.repo_id or f"rynn/{self.suite}"
         for name in ("episodes_per_task", "image_size", "workers", "commit_every"):
             if getattr(self, name) < 1:
@@ -73,7 +82,11 @@ class RecordConfig:
 
     def identity(self) -> dict[str, Any]:
         """The settings a resumed recording must share with the original one."""
-        return {k: getattr(self, k) for k in RESUME_KEYS}
+        return {k: list(v) if isinstance(v := getattr(self, k), tuple) else v for k in RESUME_KEYS}  # as in JSON
+
+    @property
+    def noise(self) -> ActionNoise:
+        return ActionNoise(self.action_noise, self.action_noise_dims)
 
 
 def dataset_features(image_size: int, videos: bool) -> dict[str, dict[str, Any]]:
@@ -122,19 +135,28 @@ def _stack(columns: dict[str, list[np.ndarray]]) -> dict[str, np.ndarray]:
     return {key: np.stack(values) for key, values in columns.items() if values}
 
 
-def noisy_action(action: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
-    """DART: the action to execute, `action` plus N(0, sigma^2) on the motion dimensions (the gripper command is
+@dataclass(frozen=True)
+class ActionNoise:
+    """DART noise on the executed action: N(0, sigma^2) on `dims` (default the translation)."""
+
+    sigma: float = 0.0
+    dims: tuple[int, ...] = TRANSLATION_DIMS
+
+
+def noisy_action(action: np.ndarray, noise: ActionNoise, rng: np.random.Generator) -> np.ndarray:
+    """DART: the action to execute, `action` plus N(0, sigma^2) on `noise.dims` (the gripper command is always
     left clean), clipped to [-1, 1]. The dataset stores the clean expert action as the label, so a policy sees
     the states a slightly wrong policy drifts into, each with the expert's correction."""
-    if sigma <= 0:
+    if noise.sigma <= 0:
         return action
     out = action.copy()
-    out[:-1] = np.clip(out[:-1] + rng.normal(0.0, sigma, size=out.shape[0] - 1), -1.0, 1.0)
+    dims = list(noise.dims)
+    out[dims] = np.clip(out[dims] + rng.normal(0.0, noise.sigma, size=len(dims)), -1.0, 1.0)
     return out.astype(action.dtype)
 
 
 def rollout_demo(env: Any, expert: Any, suite: str, task: int, init_state: int, seed: int,
-                 action_noise: float = 0.0) -> Demo:
+                 action_noise: ActionNoise = ActionNoise()) -> Demo:
     """Run the expert from `init_state`; keep the non-no-op frames of a successful episode. With `action_noise`
     the env executes the expert's action plus noise (DART) while the frame keeps the clean action."""
     instruction = str(getattr(env.unwrapped, "instruction", ""))
@@ -176,7 +198,7 @@ class DemoRunner:
     """Rolls demos out one after another, keeping the env and expert while the (suite, task) stays the same."""
 
     def __init__(self, env_factory: EnvFactory, expert_factory: PolicyFactory, seed: int,
-                 action_noise: float = 0.0) -> None:
+                 action_noise: ActionNoise = ActionNoise()) -> None:
         self.env_factory, self.expert_factory, self.seed = env_factory, expert_factory, seed
         self.action_noise = action_noise
         self._key: tuple[str, int] | None = None
@@ -197,7 +219,8 @@ class DemoRunner:
 _RUNNER: DemoRunner | None = None
 
 
-def _init_worker(env_factory: EnvFactory, expert_factory: PolicyFactory, seed: int, action_noise: float) -> None:
+def _init_worker(env_factory: EnvFactory, expert_factory: PolicyFactory, seed: int,
+                 action_noise: ActionNoise) -> None:
     global _RUNNER
     _RUNNER = DemoRunner(env_factory, expert_factory, seed, action_noise)
     exit_with_parent()
@@ -239,7 +262,10 @@ def _open_dataset(config: RecordConfig) -> tuple[Any, Progress]:
     if config.out.exists() and progress is None:
         raise FileExistsError(f"{str(config.out)!r} exists but holds no rynn-record progress file; cannot resume it")
     if progress is not None:
-        mismatch = {k: (progress.config.get(k), v) for k, v in config.identity().items() if progress.config.get(k) != v}
+        recorded = dict(progress.config)  # recordings older than the option put DART noise on all six dimensions
+        recorded.setdefault("action_noise_dims", list(MOTION_DIMS if recorded.get("action_noise") else
+                                                      config.action_noise_dims))
+        mismatch = {k: (recorded.get(k), v) for k, v in config.identity().items() if recorded.get(k) != v}
         if mismatch:
             raise ValueError(f"--resume with settings that differ from the recording (recorded, given): {mismatch}")
         if progress.state == STATE_RECORDING:
@@ -284,7 +310,7 @@ def record(
     """Record the expert's successful demos into `config.out`; returns counts per task and in total."""
     plan = plan if plan is not None else resolve_plan(config)
     runner = DemoRunner(env_factory or SimEnvFactory(config.image_size),
-                        expert_factory or BuiltinPolicyFactory("expert"), config.seed, config.action_noise)
+                        expert_factory or BuiltinPolicyFactory("expert"), config.seed, config.noise)
     dataset, progress = _open_dataset(config)
     items = [(s, t, i) for s, tasks in plan.items() for t in tasks for i in range(config.episodes_per_task)
              if Progress.key(s, t, i) not in progress.done]

@@ -68,6 +68,24 @@ def test_existing_output_needs_resume_and_same_settings(tmp_path):
         record(fake_config(out, resume=True, seed=1), make_env, make_expert, plan={"fake": [0]})
 
 
+def test_resume_reads_a_progress_file_older_than_the_noise_dims(tmp_path):
+    """Before --action-noise-dims, DART noise went on all six motion dimensions and the key was not written."""
+    import json
+
+    from rynn.data.record_progress import PROGRESS_FILE
+
+    out = tmp_path / "ds"
+    record(fake_config(out, episodes_per_task=1, action_noise=0.1), make_env, make_expert, plan={"fake": [0]},
+           progress_bar=False)
+    progress = json.loads((out / PROGRESS_FILE).read_text())
+    del progress["config"]["action_noise_dims"]
+    (out / PROGRESS_FILE).write_text(json.dumps(progress))
+    with pytest.raises(ValueError, match=r"'action_noise_dims': \(\[0, 1, 2, 3, 4, 5\], \[0, 1, 2\]\)"):
+        record(fake_config(out, resume=True, action_noise=0.1), make_env, make_expert, plan={"fake": [0]})
+    record(fake_config(out, episodes_per_task=2, resume=True, action_noise=0.1, action_noise_dims=(0, 1, 2, 3, 4, 5)),
+           make_env, make_expert, plan={"fake": [0]}, progress_bar=False)
+
+
 def test_interrupt_finalizes_and_resume_continues(tmp_path):
     out = tmp_path / "ds"
     with pytest.raises(KeyboardInterrupt):
@@ -181,7 +199,7 @@ def test_dart_noise_moves_the_env_but_the_label_is_the_clean_action():
     """rynn-record --action-noise: the env executes the expert's action plus noise; the frame keeps the clean
     action the expert chose at that (drifted) state, so the dataset holds corrections."""
     import rynn.sim as rs
-    from rynn.data.record import noisy_action, rollout_demo
+    from rynn.data.record import ActionNoise, noisy_action, rollout_demo
     from rynn.sim.experts import make_expert
 
     class Spy:
@@ -209,14 +227,20 @@ def test_dart_noise_moves_the_env_but_the_label_is_the_clean_action():
 
     env = Executed(rs.make_env("spatial", 0, image_size=16))
     expert = Spy(make_expert(env.unwrapped))
-    demo = rollout_demo(env, expert, "spatial", 0, 0, seed=0, action_noise=0.2)
+    demo = rollout_demo(env, expert, "spatial", 0, 0, seed=0, action_noise=ActionNoise(0.2))
     assert demo.success
     executed, chosen = np.stack(env.actions), np.stack(expert.chosen)
-    assert np.abs(executed[:, :6] - chosen[:, :6]).mean() > 0.05  # noise was executed ...
-    np.testing.assert_array_equal(executed[:, 6], chosen[:, 6])  # ... but never on the gripper
+    assert np.abs(executed[:, :3] - chosen[:, :3]).mean() > 0.05  # noise was executed on the translation ...
+    np.testing.assert_array_equal(executed[:, 3:], chosen[:, 3:])  # ... by default never on rotation or gripper
     kept = [i for i in range(len(chosen)) if not is_noop(chosen[i], chosen[i - 1] if i else None)]
     np.testing.assert_array_equal(demo.frames[ACTION], chosen[kept])  # the labels are the clean actions
     rng = np.random.default_rng(0)
-    assert np.array_equal(noisy_action(chosen[0], 0.0, rng), chosen[0])
+    assert np.array_equal(noisy_action(chosen[0], ActionNoise(0.0), rng), chosen[0])
+    rotation_too = noisy_action(chosen[0], ActionNoise(0.2, (0, 1, 2, 3, 4, 5)), rng)
+    assert (rotation_too[3:6] != chosen[0][3:6]).all() and rotation_too[6] == chosen[0][6]
     with pytest.raises(ValueError, match="action_noise in"):
         RecordConfig(suite="spatial", out="x", action_noise=-0.1)
+    with pytest.raises(ValueError, match="action_noise_dims among the motion dimensions"):
+        RecordConfig(suite="spatial", out="x", action_noise=0.2, action_noise_dims=(2, 6))
+    identity = RecordConfig(suite="spatial", out="x", action_noise=0.2).identity()
+    assert identity["action_noise_dims"] == [0, 1, 2]  # as record_progress.json stores it, so --resume matches
