@@ -135,6 +135,12 @@ def test_ladder_rungs_differ_in_their_lever():
     changed = sorted(set(runs["v1_img"]) ^ set(runs["v1"]))
     assert changed == ["model.image_embed.codebook=false", "model.image_embed.codebook=true",
                        "model.image_embed.pos2d=false", "model.image_embed.pos2d=true", "name=v1", "name=v1_img"]
+    assert sorted(set(runs["dart"]) ^ set(runs["h1_wm"])) == [  # the DART demos, and nothing else
+        "data.datasets=[runs/ladder/data/spatial,runs/ladder/data/spatial_dart]",
+        "data.datasets=[runs/ladder/data/spatial]", "name=dart", "name=h1_wm"]
+    assert sorted(set(runs["dart_fg"]) ^ set(runs["dart"])) == [  # the foreground-weighted VQ's codes
+        "data.cache_dir=runs/ladder/cache", "data.cache_dir=runs/ladder/cache_fg",
+        "data.tokenizers=runs/ladder/tokenizers", "data.tokenizers=runs/ladder/tokenizers_fg", "name=dart", "name=dart_fg"]
     assert p.stages[-1].builtin == "results"
 
 
