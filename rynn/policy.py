@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from rynn import decoding as dec
-from rynn.constants import ACTION_DIM, STATE_DIM
+from rynn.constants import ACTION_DIM
 from rynn.data.samples import SampleBuilder, SampleConfig, VLAPrompt
 from rynn.model.checkpoints import TRAIN_CONFIG_FILE
 from rynn.model.pretrained import load_pretrained
@@ -188,7 +188,7 @@ class RynnPolicy:
 
     def _observe(self, observation: dict[str, Any]) -> Observation:
         """Validate the observation and push its frame into the history."""
-        state_dim = STATE_DIM if self.builder.config.use_state else None
+        state_dim = self.tok.state_action.dim("state") if self.builder.config.use_state else None
         obs = parse_observation(observation, self.builder.config.views, state_dim)
         if self._batch is not None and obs.batch_size != self._batch:
             raise ObservationError(f"observation batch size changed from {self._batch} to {obs.batch_size} without "

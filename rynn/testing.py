@@ -46,6 +46,7 @@ class TinySpec:
     attn_implementation: str = "sdpa"  # or "eager"
     seed: int = 0
     image_embed: tuple[str, ...] = ()  # any of "codebook", "pos2d" (rynn/model/image_embed.py)
+    state_dim: int = STATE_DIM  # larger for the diagnostic object state (rynn.sim.spec.object_state_dim)
     extra_texts: tuple[str, ...] = field(default_factory=tuple)
 
 
@@ -65,7 +66,7 @@ def tiny_tokenizers(spec: TinySpec) -> TokenizerSet:
                               code_dim=8, channels=channels, kmeans_init=False)).eval()
     texts = list(SYNTHETIC_TASKS) + suite_instructions() + list(spec.extra_texts)
     text = TextTokenizer.train(texts, TextConfig(vocab_size=300, max_tokens=48))
-    states = rng.normal(0.0, 0.3, size=(256, STATE_DIM))
+    states = rng.normal(0.0, 0.3, size=(256, spec.state_dim))
     actions = rng.uniform(-1.0, 1.0, size=(256, ACTION_DIM))
     sa = StateActionTokenizer.fit(states, actions, StateActionConfig(n_bins=spec.n_bins))
     return TokenizerSet.build(vq, text, sa)
@@ -100,7 +101,7 @@ def fake_observation(spec: TinySpec, image_size: int = 64, seed: int = 0, task: 
     """A suite-style observation dict (views at `image_size`, state, task) with random content."""
     rng = np.random.default_rng(seed)
     obs = {v: rng.integers(0, 256, size=(image_size, image_size, 3), dtype=np.uint8) for v in spec.views}
-    obs["state"] = rng.normal(0.0, 0.3, size=STATE_DIM).astype(np.float32)
+    obs["state"] = rng.normal(0.0, 0.3, size=spec.state_dim).astype(np.float32)
     obs["task"] = task or SYNTHETIC_TASKS[0]
     return obs
 

@@ -34,6 +34,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--action-noise-dims", type=int_list("action dimensions like 0,1,2"), default=None, metavar="DIMS",
                    help="comma-separated action dimensions the DART noise goes on (default 0,1,2: the translation; "
                         "0,1,2,3,4,5 adds the rotation)")
+    p.add_argument("--object-state", action="store_true",
+                   help="a diagnostic, never a result: the state also holds every object's position, so a policy "
+                        "trained on it needs no perception")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -56,7 +59,7 @@ def _main(argv: list[str]) -> int:
         suite=args.suite, out=args.out, tasks=args.tasks, episodes_per_task=args.episodes_per_task,
         image_size=args.image_size, videos=args.videos, workers=args.workers, resume=args.resume,
         seed=args.seed, commit_every=args.commit_every, repo_id=args.repo_id,
-        action_noise=args.action_noise,
+        action_noise=args.action_noise, object_state=args.object_state,
         **({} if args.action_noise_dims is None else {"action_noise_dims": args.action_noise_dims}),
     )
     summary = record(config, progress_bar=not args.quiet)

@@ -40,7 +40,8 @@ FPS = 20
 ROBOT_TYPE = "rynn_gripper"
 NOOP_EPS = 1e-4  # an action whose motion part has a smaller norm moves nothing
 # Settings that must match between a recording and its --resume.
-RESUME_KEYS = ("suite", "image_size", "videos", "seed", "repo_id", "action_noise", "action_noise_dims")
+RESUME_KEYS = ("suite", "image_size", "videos", "seed", "repo_id", "action_noise", "action_noise_dims",
+               "object_state")
 # DART noise goes on the translation by default: noise on the rotation too tilted the gripper at every step, and the
 # expert then spent three quarters of its frames straightening it (docs/RESULTS.md, section 5)
 TRANSLATION_DIMS = (0, 1, 2)
@@ -64,6 +65,7 @@ class RecordConfig:
     repo_id: str = ""
     action_noise: float = 0.0  # DART: std of the Gaussian noise added to the executed motion (not the label)
     action_noise_dims: tuple[int, ...] = TRANSLATION_DIMS  # the action dimensions the noise goes on
+    object_state: bool = False  # a diagnostic: the state also holds every object's position (RynnEnv)
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
@@ -79,6 +81,17 @@ class RecordConfig:
                 raise ValueError(f"expected {name} >= 1, got {getattr(self, name)}")
         if self.tasks is not None:
             self.tasks = tuple(int(t) for t in self.tasks)
+        if self.object_state and self.suite == "all":
+            raise ValueError("object_state needs one suite (its scenes fix the state's size), got suite 'all'")
+
+    @property
+    def state_dim(self) -> int:
+        """The size of the recorded state."""
+        if not self.object_state:
+            return STATE_DIM
+        from rynn.sim.spec import object_state_dim
+
+        return object_state_dim(self.suite)
 
     def identity(self) -> dict[str, Any]:
         """The settings a resumed recording must share with the original one."""
@@ -89,12 +102,12 @@ class RecordConfig:
         return ActionNoise(self.action_noise, self.action_noise_dims)
 
 
-def dataset_features(image_size: int, videos: bool) -> dict[str, dict[str, Any]]:
-    """LeRobot feature spec: both camera views, the 8-d state and the 7-d action."""
+def dataset_features(image_size: int, videos: bool, state_dim: int = STATE_DIM) -> dict[str, dict[str, Any]]:
+    """LeRobot feature spec: both camera views, the state (8-d unless object_state) and the 7-d action."""
     camera = {"dtype": "video" if videos else "image", "shape": (image_size, image_size, 3),
               "names": ["height", "width", "channels"]}
     features = {image_key(view): dict(camera) for view in VIEWS}
-    features[OBS_STATE] = {"dtype": "float32", "shape": (STATE_DIM,), "names": None}
+    features[OBS_STATE] = {"dtype": "float32", "shape": (state_dim,), "names": None}
     features[ACTION] = {"dtype": "float32", "shape": (ACTION_DIM,), "names": None}
     return features
 
@@ -265,6 +278,7 @@ def _open_dataset(config: RecordConfig) -> tuple[Any, Progress]:
         recorded = dict(progress.config)  # recordings older than the option put DART noise on all six dimensions
         recorded.setdefault("action_noise_dims", list(MOTION_DIMS if recorded.get("action_noise") else
                                                       config.action_noise_dims))
+        recorded.setdefault("object_state", False)
         mismatch = {k: (recorded.get(k), v) for k, v in config.identity().items() if recorded.get(k) != v}
         if mismatch:
             raise ValueError(f"--resume with settings that differ from the recording (recorded, given): {mismatch}")
@@ -276,7 +290,7 @@ def _open_dataset(config: RecordConfig) -> tuple[Any, Progress]:
             progress.save()
             return LeRobotDataset.resume(config.repo_id, root=config.out), progress
         shutil.rmtree(config.out)  # nothing committed: start afresh, but keep the record of failed demos
-    features = dataset_features(config.image_size, config.videos)
+    features = dataset_features(config.image_size, config.videos, config.state_dim)
     dataset = LeRobotDataset.create(config.repo_id, fps=FPS, features=features, root=config.out,
                                     robot_type=ROBOT_TYPE, use_videos=config.videos)
     fresh = Progress(config.out, config.identity(), done=progress.done if progress else {})
@@ -309,7 +323,7 @@ def record(
 ) -> dict[str, Any]:
     """Record the expert's successful demos into `config.out`; returns counts per task and in total."""
     plan = plan if plan is not None else resolve_plan(config)
-    runner = DemoRunner(env_factory or SimEnvFactory(config.image_size),
+    runner = DemoRunner(env_factory or SimEnvFactory(config.image_size, object_state=config.object_state),
                         expert_factory or BuiltinPolicyFactory("expert"), config.seed, config.noise)
     dataset, progress = _open_dataset(config)
     items = [(s, t, i) for s, tasks in plan.items() for t in tasks for i in range(config.episodes_per_task)

@@ -18,6 +18,7 @@ from typing import Any
 
 import gymnasium as gym
 
+from rynn.constants import STATE_DIM
 from rynn.eval.policies import register_policy_loader
 from rynn.model import checkpoints
 from rynn.model.pretrained import CONFIG_FILE, WEIGHTS_FILE, check_model_folder
@@ -68,6 +69,7 @@ class CheckpointPolicyFactory:
     folder: str
     options: tuple[tuple[str, Any], ...] = ()
     image_size: int | None = None  # the render size the checkpoint's VQ was trained on
+    state_dim: int = STATE_DIM  # the state the checkpoint reads: larger for the diagnostic object state
 
     def __call__(self, env: gym.Env | None = None) -> Any:
         from rynn.policy import PolicyConfig, RynnPolicy
@@ -112,7 +114,8 @@ def checkpoint_loader(path: Path, options: Mapping[str, Any]) -> CheckpointPolic
     _require_tokenizers(path, tokenizers)
     if config.mode == "continuous" and not model_config.head.enabled:
         raise ValueError(f"{path} has no continuous action head: use --mode discrete")
-    return CheckpointPolicyFactory(str(path.resolve()), opts, trained_image_size(path))
+    return CheckpointPolicyFactory(str(path.resolve()), opts, trained_image_size(path),
+                                   tokenizers.state_action.dim("state"))
 
 
 def trained_image_size(folder: Path) -> int | None:

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from rynn.constants import STATE_DIM
 from rynn.eval.episode import EpisodeSpec
 from rynn.eval.harness import EnvFactory, SimEnvFactory, run_episodes
 from rynn.eval.policies import BUILTIN_POLICIES, PolicyFactory, resolve_policy
@@ -130,6 +131,20 @@ def render_size(asked: int | None, trained: int | None, policy: str) -> int:
     return trained
 
 
+def wants_object_state(state_dim: int | None, plan: dict[str, list[int]], policy: str) -> bool:
+    """Whether the policy reads the diagnostic object state (rynn.sim.env.RynnEnv(object_state=True)); an error
+    when its state fits neither the plain state nor the object state of every suite of the plan."""
+    from rynn.sim.spec import object_state_dim
+
+    if state_dim is None or state_dim == STATE_DIM:
+        return False
+    wrong = {s: object_state_dim(s) for s in plan if object_state_dim(s) != state_dim}
+    if wrong:
+        raise ValueError(f"{policy} reads a {state_dim}-d state, but the suite's state is {STATE_DIM}-d, and its "
+                         f"object state {wrong}")
+    return True
+
+
 def evaluate(
     config: EvalConfig,
     policy_factory: PolicyFactory | None = None,
@@ -141,7 +156,9 @@ def evaluate(
     plan = resolve_suites(config.suite, config.tasks)
     policy_factory = policy_factory or resolve_policy(config.policy, config.policy_options)
     config.image_size = render_size(config.image_size, getattr(policy_factory, "image_size", None), config.policy)
-    env_factory = env_factory or SimEnvFactory(config.image_size, render=config.needs_images)
+    object_state = wants_object_state(getattr(policy_factory, "state_dim", None), plan, config.policy)
+    env_factory = env_factory or SimEnvFactory(config.image_size, render=config.needs_images,
+                                               object_state=object_state)
     specs = plan_episodes(plan, config.episodes, config.video, config.out, config.first_init_state)
     results = run_episodes(specs, policy_factory, env_factory, config.seed, config.workers, progress)
     summary = summarize(results, task_names(plan))

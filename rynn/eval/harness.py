@@ -42,11 +42,13 @@ class SimEnvFactory:
 
     image_size: int = 128
     render: bool = True
+    object_state: bool = False  # the diagnostic state with every object's position (rynn.sim.env.RynnEnv)
 
     def __call__(self, suite: str, task: int) -> gym.Env:
         from rynn.sim import make_env  # imported in the worker, after MUJOCO_GL is set
 
-        return make_env(suite, task, image_size=self.image_size, render=self.render)
+        return make_env(suite, task, image_size=self.image_size, render=self.render,
+                        **({"object_state": True} if self.object_state else {}))
 
 
 class EpisodeRunner:

@@ -47,7 +47,9 @@ class RynnEnv(gym.Env):
     `{view}_depth` float32 (H, W) in metres; with `segmentation=True` also `{view}_segmentation` int32 (H, W)
     holding 0 for the table/background, i + 1 for entity i of the task (`self.entity_names[i]`) and
     len(entities) + 1 for the gripper; and `state` float32 (8,): eef position (3), eef axis-angle (3), the two
-    finger positions (2). With `render=False` the observation holds `state` only (no image keys at all), which
+    finger positions (2). With `object_state=True` (a diagnostic, never a result: a real robot has no such
+    sensor) `state` also holds the world position of every entity of the task, in the order of their sorted names,
+    zero-padded to the suite's largest scene: (8 + 3 * N,). With `render=False` the observation holds `state` only (no image keys at all), which
     is what the fast expert/benchmark paths use.
 
     Action: float (7,). Translation a[:3] * 0.05 m is applied to the measured eef position, and rotation
@@ -64,7 +66,8 @@ class RynnEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
     def __init__(self, suite: str, task: int | str = 0, image_size: int = 128, depth: bool = False,
-                 segmentation: bool = False, render: bool = True, render_mode: str | None = None):
+                 segmentation: bool = False, render: bool = True, render_mode: str | None = None,
+                 object_state: bool = False):
         if not isinstance(image_size, int) or not 8 <= image_size <= MAX_IMAGE_SIZE:
             raise ValueError(f"image_size must be an int in [8, {MAX_IMAGE_SIZE}], got {image_size!r}")
         if render_mode not in (None, "rgb_array"):
@@ -78,6 +81,9 @@ class RynnEnv(gym.Env):
         self.data = mujoco.MjData(self.model)
         self.world = World(self.model, self.data, self.task_spec)
         self.entity_names = [e.name for e in self.task_spec.entities]
+        self.object_state = bool(object_state)
+        self._state_entities = sorted(self.entity_names)
+        self._object_slots = load_suite(suite).object_slots
         self._seg_lut = self._segmentation_lut()
         self._burners = {e.name: self.model.geom(f"{e.name}/burner").id
                          for e in self.task_spec.entities if KINDS[e.kind].knob}
@@ -98,7 +104,11 @@ class RynnEnv(gym.Env):
                 if self.segmentation:
                     n = len(self.entity_names) + 1
                     spaces[f"{v}_segmentation"] = gym.spaces.Box(0, n, shape=(s, s), dtype=np.int32)
-        spaces["state"] = gym.spaces.Box(STATE_LOW, STATE_HIGH, dtype=np.float32)
+        low, high = STATE_LOW, STATE_HIGH
+        if self.object_state:
+            low = np.concatenate([low, np.full(3 * self._object_slots, -1.0, np.float32)])
+            high = np.concatenate([high, np.full(3 * self._object_slots, 1.0, np.float32)])
+        spaces["state"] = gym.spaces.Box(low, high, dtype=np.float32)
         return gym.spaces.Dict(spaces)
 
     def _segmentation_lut(self) -> np.ndarray:
@@ -171,7 +181,13 @@ class RynnEnv(gym.Env):
 
     def _state(self) -> np.ndarray:
         w = self.world
-        return np.concatenate([w.eef_pos, quat_to_axis_angle(w.eef_quat), w.fingers]).astype(np.float32)
+        state = np.concatenate([w.eef_pos, quat_to_axis_angle(w.eef_quat), w.fingers]).astype(np.float32)
+        if not self.object_state:
+            return state
+        objects = np.zeros((self._object_slots, 3), np.float32)
+        for i, name in enumerate(self._state_entities):
+            objects[i] = w.pos(name)
+        return np.concatenate([state, objects.ravel()])
 
     def _obs(self) -> dict[str, np.ndarray]:
         obs: dict[str, np.ndarray] = {}

@@ -15,6 +15,7 @@ from typing import Any
 
 import yaml
 
+from rynn.constants import STATE_DIM
 from rynn.sim.assets import COLORS, KINDS
 
 SUITES = ("spatial", "object", "goal", "long")
@@ -93,6 +94,16 @@ class SuiteSpec:
                 return t
         valid = [f"{t.index}:{t.name}" for t in self.tasks]
         raise SuiteError(f"unknown task {task!r} in suite {self.name!r}; valid: {valid}")
+
+    @property
+    def object_slots(self) -> int:
+        """How many entity positions the diagnostic `object_state` appends to the state: the largest scene."""
+        return max(len(t.entities) for t in self.tasks)
+
+
+def object_state_dim(suite: str) -> int:
+    """The size of the state of `RynnEnv(..., object_state=True)` in `suite`."""
+    return STATE_DIM + 3 * load_suite(suite).object_slots
 
 
 def suites_dir() -> Path:
