@@ -1,4 +1,5 @@
-"""rynn-tokenizer build --config tokenizers/<name>.yaml --dataset DIR --out DIR [key.path=value ...]"""
+"""rynn-tokenizer build --config tokenizers/<name>.yaml --dataset DIR --out DIR [key.path=value ...]
+rynn-tokenizer refit --tokenizers DIR --dataset DIR [--dataset DIR ...] --out DIR"""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import argparse
 
 from rynn.cli._startup import run_cli
 from rynn.config import load_config
-from rynn.tokenizers.build import TokenizerBuildConfig, build_tokenizers, summarize
+from rynn.tokenizers.build import TokenizerBuildConfig, build_tokenizers, refit_state_action, summarize
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -18,6 +19,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     build.add_argument("--out", required=True, help="output folder (vq/, text/, state_action/, vocab.json)")
     build.add_argument("--no-progress", action="store_true", help="hide progress bars")
     build.add_argument("overrides", nargs="*", help="config overrides, e.g. vq_train.steps=200")
+    refit = sub.add_parser("refit", help="copy a tokenizer set (same VQ and text) with its state/action bins "
+                                         "fitted again on the given datasets")
+    refit.add_argument("--tokenizers", required=True, help="the tokenizer set to copy")
+    refit.add_argument("--dataset", required=True, action="append",
+                       help="LeRobotDataset root folder; repeat for every dataset a run trains on")
+    refit.add_argument("--out", required=True, help="output folder of the refitted set")
     return parser.parse_args(argv)
 
 
@@ -28,6 +35,11 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str]) -> None:
     args = parse_args(argv)
+    if args.command == "refit":
+        tokenizers = refit_state_action(args.tokenizers, args.dataset, args.out)
+        print(f"wrote {args.out} (state {tokenizers.state_action.dim('state')}-d, bins fitted on "
+              f"{len(args.dataset)} dataset(s), fingerprint {tokenizers.fingerprint()})")
+        return
     cfg = load_config(TokenizerBuildConfig, args.config, args.overrides)
     tokenizers, metrics = build_tokenizers(cfg, args.dataset, args.out, progress=not args.no_progress)
     print(f"wrote {args.out} (vocab {len(tokenizers.vocab)} tokens, fingerprint {tokenizers.fingerprint()}): "

@@ -7,6 +7,7 @@ The VQ trains on a seeded split of the episodes and reports PSNR / codebook usag
 from __future__ import annotations
 
 import json
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -71,6 +72,36 @@ def build_tokenizers(cfg: TokenizerBuildConfig, dataset: str | Path, out: str | 
     stages.update()
     stages.close()
     return tokenizers, metrics
+
+
+def refit_state_action(source_set: str | Path, datasets: list[str | Path], out: str | Path) -> TokenizerSet:
+    """A copy of the tokenizer set in `source_set` (the same VQ and text model) whose state/action statistics are
+    fitted again, with its build config's binning, on every frame of `datasets`: for a run that trains on more
+    datasets than the set was built from, or on a state of another size (the diagnostic object state)."""
+    source_set, out = Path(source_set), Path(out)
+    if not datasets:
+        raise ValueError("refit_state_action needs at least one dataset")
+    if out.resolve() == source_set.resolve():
+        raise ValueError(f"--out {out} is the source tokenizer set; write the refitted set to a new folder")
+    base = TokenizerSet.load(source_set)
+    sources = [LeRobotSource(d, need_images=False) for d in datasets]
+    dims = {str(s.root): s.states.shape[1] for s in sources}
+    if len(set(dims.values())) != 1:
+        raise ValueError(f"the datasets' states differ in size, so one set of bins cannot fit them: {dims}")
+    states = np.concatenate([s.states for s in sources])
+    actions = np.concatenate([s.actions for s in sources])
+    sa = StateActionTokenizer.fit(states, actions, base.state_action.config)  # the source set's binning
+    tokenizers = TokenizerSet.build(base.vq, base.text, sa)
+    tokenizers.save(out)
+    if (source_set / BUILD_CONFIG_FILE).is_file():
+        shutil.copyfile(source_set / BUILD_CONFIG_FILE, out / BUILD_CONFIG_FILE)
+    metrics = {"refit_from": str(source_set), "datasets": [str(d) for d in datasets], "frames": int(len(states)),
+               "state_dim": int(states.shape[1]), "fingerprint": tokenizers.fingerprint()}
+    if (source_set / METRICS_FILE).is_file():  # the VQ is the source's: so are its quality figures
+        vq_metrics = json.loads((source_set / METRICS_FILE).read_text())
+        metrics.update({k: v for k, v in vq_metrics.items() if k.startswith(("val_", "train_"))})
+    (out / METRICS_FILE).write_text(json.dumps(metrics, indent=2) + "\n")
+    return tokenizers
 
 
 def summarize(metrics: dict) -> str:

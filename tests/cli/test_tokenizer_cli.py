@@ -73,3 +73,38 @@ def test_shipped_configs_load_and_have_the_documented_shapes(name):
     assert (cfg.vq.image_size, cfg.vq.factor, cfg.vq.grid) == expected
     if name == "paper":
         assert cfg.vq.codebook_size == 8192
+
+
+def test_refit_keeps_the_vq_and_text_and_fits_the_bins_on_every_dataset(built, synthetic_dataset, tmp_path, capsys):
+    from rynn.data.lerobot_io import LeRobotSource
+    from rynn.data.synthetic import make_synthetic_dataset
+    from rynn.tokenizers import StateActionTokenizer
+
+    other = tmp_path / "other"
+    make_synthetic_dataset(other, num_episodes=2, episode_length=12, image_size=32, seed=5)
+    out = tmp_path / "refit"
+    assert tokenizer_cli.main(["refit", "--tokenizers", str(built), "--dataset", str(synthetic_dataset),
+                               "--dataset", str(other), "--out", str(out)]) == 0
+    assert "bins fitted on 2 dataset(s)" in capsys.readouterr().out
+    base, refit = TokenizerSet.load(built), TokenizerSet.load(out)
+    assert refit.vocab.to_dict() == base.vocab.to_dict()  # the same ids: only the bins' ranges move
+    for (k, v), (k2, v2) in zip(base.vq.state_dict().items(), refit.vq.state_dict().items(), strict=True):
+        assert k == k2 and torch_equal(v, v2)
+    assert refit.text.encode("pick up the red block") == base.text.encode("pick up the red block")
+    sources = [LeRobotSource(d, need_images=False) for d in (synthetic_dataset, other)]
+    want = StateActionTokenizer.fit(np.concatenate([s.states for s in sources]),
+                                    np.concatenate([s.actions for s in sources]), base.state_action.config)
+    for kind in ("state", "action"):
+        np.testing.assert_array_equal(refit.state_action.stats[kind].low, want.stats[kind].low)
+        np.testing.assert_array_equal(refit.state_action.stats[kind].high, want.stats[kind].high)
+    assert not np.array_equal(refit.state_action.stats["state"].low, base.state_action.stats["state"].low)
+    assert refit.fingerprint() != base.fingerprint()
+    assert tokenizer_cli.main(["refit", "--tokenizers", str(built), "--dataset", str(other), "--out",
+                               str(built)]) == 2
+    assert "is the source tokenizer set" in capsys.readouterr().err
+
+
+def torch_equal(a, b) -> bool:
+    import torch
+
+    return bool(torch.equal(a, b))
