@@ -11,6 +11,10 @@
 #   v1_img   v1 + image tokens that embed their VQ codebook vector and their 2-D grid place
 #   h1       v1_img with one frame per view (history 1): a shorter prompt (measured: about 10% more steps)
 #   h1_wm    h1 with a smaller world-model share (wm_ratio 0.2 instead of 0.5): more policy samples per step
+#   dart, dart_fg, dart_xyz   h1_wm plus DART demos (noise on all six motion dimensions; the second with the
+#            foreground-weighted VQ; noise on the translation only)
+#   small    h1_wm at half width for the same wall time (more steps)
+#   diag_objects   a diagnostic, never a result: h1_wm with every object's position in the state tokens
 # h1 and h1_wm share the budget of v1 and v1_img, {steps_h1} steps (about 75 minutes each, side by side on one thread):
 #   rynn-pipeline recipes/ladder.yaml --only train_h1,train_h1_wm
 title: "rynn ladder on the {suite} suite"
@@ -27,6 +31,7 @@ vars:
   accelerate_config: recipes/accelerate/cpu.yaml
   steps: 1100
   steps_h1: 1100
+  steps_small: 2000              # the half-width rung's steps: its step takes 0.51x h1_wm's (benchmarks/train_speed.py)
   fg_weight: 4.0                 # VQ lever: extra loss weight of foreground (object) pixels
   dart_sigma: 0.2                # DART: noise on the executed motion of the recorded demos (labels stay clean)
   first_heldout: 40
@@ -102,6 +107,43 @@ stages:
           "data.cache_dir={out}/{cache}", "train.steps={steps_h1}", "train.eval_every=100", "train.save_every=200",
           "model.history=1", "data.wm_ratio=0.2"]
     outputs: ["{out}/{name}/checkpoints/last"]
+  # Section 6: two more levers on top of h1_wm, side by side like the pairs before them:
+  #   dart_xyz  h1_wm trained on the clean demos plus DART demos noised on the translation only (record_dart_xyz)
+  #   small     h1_wm at half width (hidden 256 -> 128), {steps_small} steps: the same wall time as h1_wm's 1100
+  #             steps, so the lever is more samples seen for the same minutes
+  #   rynn-pipeline recipes/ladder.yaml --only train_dart_xyz,train_small
+  - name: train_dart_xyz
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=dart_xyz,
+          "out_dir={out}", "data.datasets=[{out}/data/{suite},{out}/data/{suite}_dart_xyz]",
+          "data.tokenizers={out}/tokenizers", "data.cache_dir={out}/cache", "train.steps={steps_h1}",
+          "train.eval_every=100", "train.save_every=200", "model.history=1", "data.wm_ratio=0.2"]
+    outputs: ["{out}/dart_xyz/checkpoints/last"]
+  - name: train_small
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=small,
+          "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
+          "data.cache_dir={out}/cache", "train.steps={steps_small}", "train.eval_every=200", "train.save_every=200",
+          "model.history=1", "data.wm_ratio=0.2", "model.backbone.hidden_size=128",
+          "model.backbone.intermediate_size=344"]
+    outputs: ["{out}/small/checkpoints/last"]
+  # Lever 6, a diagnostic and never a result: h1_wm with every object's position appended to the state tokens
+  # (rynn-record --object-state; the bins refitted on that state, the VQ and text model the ladder's). If it does
+  # not approach the state-based MLP's 94%, the model or the training is at fault too, not only perception.
+  #   rynn-pipeline recipes/ladder.yaml --only record_objects,tokenizers_objects,train_diag_objects
+  - name: record_objects
+    run: [rynn-record, --suite, "{suite}", --tasks, "{tasks}", --episodes-per-task, "{episodes_per_task}",
+          --image-size, "{image_size}", --workers, "{workers}", --object-state, --out, "{out}/data/{suite}_objects"]
+    resume: [--resume]
+    outputs: ["{out}/data/{suite}_objects"]
+  - name: tokenizers_objects
+    run: [rynn-tokenizer, refit, --tokenizers, "{out}/tokenizers", --dataset, "{out}/data/{suite}_objects",
+          --out, "{out}/tokenizers_objects"]
+    outputs: ["{out}/tokenizers_objects/vocab.json"]
+  - name: train_diag_objects
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=diag_objects,
+          "out_dir={out}", "data.datasets=[{out}/data/{suite}_objects]", "data.tokenizers={out}/tokenizers_objects",
+          "data.cache_dir={out}/cache_objects", "train.steps={steps_h1}", "train.eval_every=100",
+          "train.save_every=200", "model.history=1", "data.wm_ratio=0.2"]
+    outputs: ["{out}/diag_objects/checkpoints/last"]
   - name: "eval_{name}"
     foreach: [{name: [expert, random]}]
     run: [rynn-eval, --policy, "{name}", --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}",
@@ -109,7 +151,7 @@ stages:
           --image-size, "{image_size}", --out, "{out}/eval/{name}"]
     outputs: ["{out}/eval/{name}/results.json"]
   - name: "eval_{run}_{mode}"
-    foreach: [{run: [v1, v1_img, h1, h1_wm, dart, dart_fg], mode: [continuous, discrete]}]
+    foreach: [{run: [v1, v1_img, h1, h1_wm, dart, dart_fg, dart_xyz, small, diag_objects], mode: [continuous, discrete]}]
     run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, "{mode}", --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_{mode}"]

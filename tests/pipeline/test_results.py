@@ -141,6 +141,17 @@ def test_ladder_rungs_differ_in_their_lever():
     assert sorted(set(runs["dart_fg"]) ^ set(runs["dart"])) == [  # the foreground-weighted VQ's codes
         "data.cache_dir=runs/ladder/cache", "data.cache_dir=runs/ladder/cache_fg",
         "data.tokenizers=runs/ladder/tokenizers", "data.tokenizers=runs/ladder/tokenizers_fg", "name=dart", "name=dart_fg"]
+    assert sorted(set(runs["dart_xyz"]) ^ set(runs["h1_wm"])) == [  # the translation-only DART demos
+        "data.datasets=[runs/ladder/data/spatial,runs/ladder/data/spatial_dart_xyz]",
+        "data.datasets=[runs/ladder/data/spatial]", "name=dart_xyz", "name=h1_wm"]
+    assert sorted(set(runs["small"]) ^ set(runs["h1_wm"])) == [  # half the width, for the same wall time
+        "model.backbone.hidden_size=128", "model.backbone.intermediate_size=344", "name=h1_wm", "name=small",
+        "train.eval_every=100", "train.eval_every=200", "train.steps=1100", "train.steps=2000"]
+    assert sorted(set(runs["diag_objects"]) ^ set(runs["h1_wm"])) == [  # the objects' positions in the state
+        "data.cache_dir=runs/ladder/cache", "data.cache_dir=runs/ladder/cache_objects",
+        "data.datasets=[runs/ladder/data/spatial]", "data.datasets=[runs/ladder/data/spatial_objects]",
+        "data.tokenizers=runs/ladder/tokenizers", "data.tokenizers=runs/ladder/tokenizers_objects",
+        "name=diag_objects", "name=h1_wm"]
     assert p.stages[-1].builtin == "results"
 
 
