@@ -9,7 +9,6 @@ the checkpoint's own statistics and serves it from an action queue: the whole ch
 
 from __future__ import annotations
 
-import json
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -22,8 +21,7 @@ import torch
 from rynn import decoding as dec
 from rynn.constants import ACTION_DIM
 from rynn.data.samples import SampleBuilder, SampleConfig, VLAPrompt
-from rynn.model.checkpoints import TRAIN_CONFIG_FILE
-from rynn.model.pretrained import load_pretrained
+from rynn.loading import load_for_inference
 from rynn.model.rynn_model import RynnModel
 from rynn.observation import Observation, ObservationError, parse_observation
 from rynn.tokenizers import TokenizerSet
@@ -66,20 +64,6 @@ class PolicyConfig:
             raise ValueError(f"temperature must be >= 0, got {self.temperature}")
         if self.top_k is not None and self.top_k < 1:
             raise ValueError(f"top_k must be >= 1 or None, got {self.top_k}")
-
-
-def sample_config_of(folder: Path, model: RynnModel) -> SampleConfig:
-    """The sample layout the checkpoint was trained with: model config plus train_config.json's data section."""
-    data: dict[str, Any] = {}
-    if (folder / TRAIN_CONFIG_FILE).is_file():
-        data = json.loads((folder / TRAIN_CONFIG_FILE).read_text()).get("data", {})
-    defaults = SampleConfig()
-    cfg = model.config
-    return SampleConfig(
-        history=cfg.history, views=cfg.views, chunk=cfg.chunk_size,
-        use_state=bool(data.get("use_state", defaults.use_state)),
-        max_text_tokens=int(data.get("max_text_tokens", defaults.max_text_tokens)),
-    )
 
 
 class FrameHistory:
@@ -137,11 +121,8 @@ class RynnPolicy:
     def from_pretrained(cls, folder: str | Path, mode: str = "continuous", device: str | torch.device | None = None,
                         **config: Any) -> RynnPolicy:
         """Load a checkpoint folder (model, tokenizers, statistics, sample layout); `config` goes to PolicyConfig."""
-        folder = Path(folder)
-        model, tokenizers = load_pretrained(folder)
-        if tokenizers is None:
-            raise ValueError(f"{folder} has no tokenizers/: a policy needs the checkpoint's own tokenizers")
-        return cls(model, tokenizers, sample_config_of(folder, model), PolicyConfig(mode=mode, **config), device)
+        b = load_for_inference(folder)
+        return cls(b.model, b.tokenizers, b.sample_config, PolicyConfig(mode=mode, **config), device)
 
     # ----- the policy contract -----
 

@@ -84,7 +84,7 @@ def tiny_config(spec: TinySpec, tokenizers: TokenizerSet) -> RynnConfig:
         head=ContinuousHeadConfig(hidden_size=spec.head_hidden, num_layers=1, num_heads=4),
         image_embed=ImageEmbedConfig(codebook="codebook" in spec.image_embed, pos2d="pos2d" in spec.image_embed),
     ).with_vocab(len(tokenizers.vocab), tokenizers.fingerprint())
-    return with_tokenizer_layout(config, tokenizers)
+    return with_tokenizer_layout(config, tokenizers).with_layout(True, 48, spec.image_size)
 
 
 def build_tiny_checkpoint(folder: str | Path, spec: TinySpec | None = None) -> Path:

@@ -240,6 +240,8 @@ def setup(recipe: Recipe) -> Run:
     data = build_training_data(recipe.data, recipe.model, cfg.seed, acc)
     recipe.model = recipe.model.with_vocab(len(data.tokenizers.vocab), data.tokenizers.fingerprint())
     recipe.model = with_tokenizer_layout(recipe.model, data.tokenizers)
+    recipe.model = recipe.model.with_layout(recipe.data.use_state, recipe.data.max_text_tokens,
+                                            data.tokenizers.vq.config.image_size)  # the folder says how to feed it
     set_seed(cfg.seed)  # the same initial weights however much randomness building the data used
     model = RynnModel(recipe.model)
     model.set_codebook(codebook_vectors(data.tokenizers.vq))

@@ -18,7 +18,7 @@ import torch
 from rynn import decoding as dec
 from rynn.constants import ACTION_DIM
 from rynn.data.samples import SampleBuilder, SampleConfig
-from rynn.model.pretrained import load_pretrained
+from rynn.loading import load_for_inference
 from rynn.model.rynn_model import RynnModel
 from rynn.observation import ObservationError, parse_observation
 from rynn.tokenizers import TokenizerSet
@@ -40,13 +40,8 @@ class WorldModel:
     @classmethod
     def from_pretrained(cls, folder: str | Path, device: str | torch.device | None = None) -> WorldModel:
         """Load a checkpoint folder (model, tokenizers and sample layout)."""
-        from rynn.policy import sample_config_of
-
-        folder = Path(folder)
-        model, tokenizers = load_pretrained(folder)
-        if tokenizers is None:
-            raise ValueError(f"{folder} has no tokenizers/: the world model needs the checkpoint's own tokenizers")
-        return cls(model, tokenizers, sample_config_of(folder, model), device)
+        b = load_for_inference(folder)
+        return cls(b.model, b.tokenizers, b.sample_config, device)
 
     @property
     def image_size(self) -> int:

@@ -49,12 +49,10 @@ def is_model_folder(path: Path) -> bool:
 @lru_cache(maxsize=4)
 def _load(folder: str, device: str | None) -> tuple[Any, Any, Any]:
     """(model, tokenizers, sample config) of a folder, loaded once per process."""
-    from rynn.model.pretrained import load_pretrained
-    from rynn.policy import sample_config_of
+    from rynn.loading import load_for_inference
 
-    model, tokenizers = load_pretrained(folder)
-    _require_tokenizers(folder, tokenizers)
-    return model, tokenizers, sample_config_of(Path(folder), model)
+    b = load_for_inference(folder)
+    return b.model, b.tokenizers, b.sample_config
 
 
 def _require_tokenizers(folder: str | Path, tokenizers: Any) -> None:
@@ -69,7 +67,7 @@ class CheckpointPolicyFactory:
     folder: str
     options: tuple[tuple[str, Any], ...] = ()
     image_size: int | None = None  # the render size the checkpoint's VQ was trained on
-    state_dim: int = STATE_DIM  # the state the checkpoint reads: larger for the diagnostic object state
+    state_dim: int | None = STATE_DIM  # the state the checkpoint reads (larger: the diagnostic object state)
 
     def __call__(self, env: gym.Env | None = None) -> Any:
         from rynn.policy import PolicyConfig, RynnPolicy
@@ -114,20 +112,20 @@ def checkpoint_loader(path: Path, options: Mapping[str, Any]) -> CheckpointPolic
     _require_tokenizers(path, tokenizers)
     if config.mode == "continuous" and not model_config.head.enabled:
         raise ValueError(f"{path} has no continuous action head: use --mode discrete")
-    return CheckpointPolicyFactory(str(path.resolve()), opts, trained_image_size(path),
-                                   tokenizers.state_action.dim("state"))
+    from rynn.loading import layout_of
+
+    layout = layout_of(path, model_config, tokenizers.vq.config.image_size)  # refuses a folder without one
+    state_dim = tokenizers.state_action.dim("state") if layout.use_state else None
+    return CheckpointPolicyFactory(str(path.resolve()), opts, next(iter(layout.image_size.values())), state_dim)
 
 
-def trained_image_size(folder: Path) -> int | None:
-    """The image size of a checkpoint's VQ tokenizer (tokenizers/vq/config.json), or None without one."""
-    import json
+def trained_image_size(folder: Path) -> int:
+    """The render size a checkpoint was trained on (its config's layout)."""
+    from rynn.loading import layout_of
 
-    from rynn.model.pretrained import TOKENIZERS_DIR
-    from rynn.tokenizers.tokenizer_set import VQ_DIR
-    from rynn.tokenizers.vq import CONFIG_FILE as VQ_CONFIG
-
-    path = Path(folder) / TOKENIZERS_DIR / VQ_DIR / VQ_CONFIG
-    return int(json.loads(path.read_text())["image_size"]) if path.is_file() else None
+    config, _, tokenizers = check_model_folder(folder)
+    _require_tokenizers(folder, tokenizers)
+    return next(iter(layout_of(Path(folder), config, tokenizers.vq.config.image_size).image_size.values()))
 
 
 register_policy_loader(checkpoint_loader)

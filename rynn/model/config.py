@@ -130,6 +130,22 @@ class ImageEmbedConfig:
 
 
 @dataclass
+class LayoutConfig:
+    """What a model reads besides the history, views and chunk at RynnConfig's top level: whether the state is in
+    the prompt, the instruction's token budget, and the render size of each view. Filled when a run is set up
+    (`RynnConfig.with_layout`), so that a model folder says how to feed it (rynn.loading.load_for_inference)."""
+
+    use_state: bool = True
+    max_text_tokens: int = 48
+    image_size: dict[str, int] = field(default_factory=dict)  # view -> side in px of the frames it was trained on
+
+    def __post_init__(self) -> None:
+        _check(self.max_text_tokens > 0, f"layout.max_text_tokens must be > 0, got {self.max_text_tokens}")
+        bad = {v: s for v, s in self.image_size.items() if not (isinstance(s, int) and s > 0)}
+        _check(not bad, f"layout.image_size must map each view to a size in px > 0, got {bad}")
+
+
+@dataclass
 class RynnConfig:
     """Everything needed to rebuild a RynnModel; saved as config.json beside model.safetensors.
 
@@ -150,6 +166,7 @@ class RynnConfig:
     loss: LossConfig = field(default_factory=LossConfig)
     image_embed: ImageEmbedConfig = field(default_factory=ImageEmbedConfig)
     tokenizer_fingerprint: str = ""  # TokenizerSet.fingerprint() of the tokenizers this model was built for
+    layout: LayoutConfig | None = None  # filled at set-up; None in a recipe and in folders of older rynn versions
 
     def __post_init__(self) -> None:
         _check(self.vocab_size >= 0, f"vocab_size must be >= 0, got {self.vocab_size}")
@@ -159,10 +176,18 @@ class RynnConfig:
         self.views = tuple(self.views)
         _check(len(self.views) > 0, "views must name at least one camera view")
         _check(len(set(self.views)) == len(self.views), f"views must be distinct, got {self.views}")
+        if self.layout is not None and self.layout.image_size:
+            _check(set(self.layout.image_size) == set(self.views),
+                   f"layout.image_size must name exactly the views {list(self.views)}, got {self.layout.image_size}")
 
     def with_vocab(self, vocab_size: int, fingerprint: str = "") -> RynnConfig:
         """A copy with the vocabulary size (and tokenizer fingerprint) filled in."""
         return dataclasses.replace(self, vocab_size=vocab_size, tokenizer_fingerprint=fingerprint)
+
+    def with_layout(self, use_state: bool, max_text_tokens: int, image_size: int) -> RynnConfig:
+        """A copy that records the sample layout it is trained on; `image_size`: the VQ's side in px (every view)."""
+        layout = LayoutConfig(use_state, max_text_tokens, {v: int(image_size) for v in self.views})
+        return dataclasses.replace(self, layout=layout)
 
     def with_image_layout(self, code_dim: int, grid: int, image_range: tuple[int, int], boi_id: int) -> RynnConfig:
         """A copy whose image_embed knows the tokenizers' code size, grid, image id range and boi id."""
