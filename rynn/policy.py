@@ -219,11 +219,3 @@ class RynnPolicy:
             raise ValueError(f"decoding must be one of {DECODINGS}, got {decoding!r}")
         ids, self.last_decode_passes = decoders[decoding](self.model, prompts, template, sampler)
         return ids
-
-
-def _register_loader() -> None:
-    """Importing rynn.policy registers the checkpoint loader with the harness (rynn.eval.policies looks here)."""
-    from rynn.eval import checkpoint_policy  # noqa: F401
-
-
-_register_loader()

@@ -1,4 +1,4 @@
-"""Checkpoint folders as rynn-eval policies: a loader registered with `rynn.eval.policies.register_policy_loader`.
+"""Checkpoint folders as rynn-eval policies: a built-in loader of `rynn.eval.policies` (BUILTIN_LOADERS).
 
 The loader accepts a RynnModel folder (config.json + model.safetensors, e.g. `runs/tiny/checkpoints/last`) or a run
 folder (its latest checkpoint) and returns a picklable factory. Each worker process loads the model once and
@@ -19,7 +19,6 @@ from typing import Any
 import gymnasium as gym
 
 from rynn.constants import STATE_DIM
-from rynn.eval.policies import register_policy_loader
 from rynn.model import checkpoints
 from rynn.model.pretrained import CONFIG_FILE, WEIGHTS_FILE, check_model_folder
 
@@ -126,6 +125,3 @@ def trained_image_size(folder: Path) -> int:
     config, _, tokenizers = check_model_folder(folder)
     _require_tokenizers(folder, tokenizers)
     return next(iter(layout_of(Path(folder), config, tokenizers.vq.config.image_size).image_size.values()))
-
-
-register_policy_loader(checkpoint_loader)

@@ -10,7 +10,9 @@ env's obs dict plus `"task"` (the instruction). Two optional hooks refine what t
   "per chunk" latency, all calls as "per action" latency.
 
 Worker processes are spawned, so the harness takes a picklable *policy factory* `factory(env) -> policy` rather
-than a policy. Checkpoint folders are turned into factories by loaders registered with `register_policy_loader`.
+than a policy. Checkpoint folders are turned into factories by loaders: the built-in ones (`BUILTIN_LOADERS`,
+imported by name when a folder is first resolved, so that nothing registers itself at import time and the
+evaluation never needs `rynn.policy` imported before it) and any a plugin adds with `register_policy_loader`.
 """
 
 from __future__ import annotations
@@ -28,10 +30,11 @@ from rynn.constants import ACTION_DIM
 CHUNK_COUNTER_ATTR = "num_chunks_predicted"
 SEED_METHOD = "seed"
 BUILTIN_POLICIES = ("expert", "random", "noop")
-# Modules imported lazily when `--policy` names a folder and no loader is registered yet; importing one is expected
-# to call `register_policy_loader`. LeRobot's comes first: a LeRobot policy folder also holds config.json and
-# model.safetensors, which the rynn loader would take for its own.
-CHECKPOINT_LOADER_MODULES = ("rynn.integrations.lerobot.policy_loader", "rynn.policy")
+# The built-in checkpoint loaders, "module:function", imported when `--policy` first names a folder. LeRobot's comes
+# first: a LeRobot policy folder also holds config.json and model.safetensors, which the rynn loader would take
+# for its own.
+BUILTIN_LOADERS = ("rynn.integrations.lerobot.policy_loader:lerobot_loader",
+                   "rynn.eval.checkpoint_policy:checkpoint_loader")
 
 GRIPPER_OPEN = -1.0
 
@@ -118,36 +121,39 @@ def register_policy_loader(loader: PolicyLoader) -> PolicyLoader:
 
 
 def registered_policy_loaders() -> list[PolicyLoader]:
-    """The registered checkpoint loaders, in the order they are tried."""
+    """The loaders registered with `register_policy_loader`, in the order they are tried (before the built-ins)."""
     return list(_LOADERS)
 
 
-def _import_loader_modules() -> list[str]:
-    """Import the modules that register checkpoint loaders; return a note for each one that does not exist."""
-    missing = []
-    for name in CHECKPOINT_LOADER_MODULES:
+def builtin_policy_loaders() -> tuple[list[PolicyLoader], list[str]]:
+    """The built-in loaders that can be imported, and a note for each one whose module does not exist."""
+    loaders, missing = [], []
+    for spec in BUILTIN_LOADERS:
+        name, _, attr = spec.partition(":")
         try:
-            importlib.import_module(name)
+            loaders.append(getattr(importlib.import_module(name), attr))
         except ModuleNotFoundError as exc:
             if exc.name != name:  # the module exists but one of its own imports is broken: say so loudly
                 raise
             missing.append(f"{name} is not available")
-    return missing
+    return loaders, missing
 
 
 def load_checkpoint_factory(path: Path, options: Mapping[str, Any] | None = None) -> PolicyFactory:
-    """A policy factory for checkpoint folder `path` from the first registered loader that accepts it."""
+    """A policy factory for checkpoint folder `path` from the first loader that accepts it (registered ones
+    first, then the built-ins)."""
     options = dict(options or {})
-    notes = _import_loader_modules() if not _LOADERS else []
-    for loader in _LOADERS:
+    builtin, notes = builtin_policy_loaders()
+    loaders = list(_LOADERS) + [fn for fn in builtin if fn not in _LOADERS]
+    for loader in loaders:
         factory = loader(path, options)
         if factory is not None:
             return factory
-    tried = [getattr(fn, "__qualname__", repr(fn)) for fn in _LOADERS]
-    why = "; ".join(notes) if notes else f"no registered loader accepted it (tried {tried})"
+    tried = [getattr(fn, "__qualname__", repr(fn)) for fn in loaders]
+    why = f"no loader accepted it (tried {tried})" + "".join(f"; {n}" for n in notes)
     raise ValueError(
         f"cannot load a policy from checkpoint folder {str(path)!r}: {why}. Expected one of "
-        f"{list(BUILTIN_POLICIES)} or a checkpoint folder understood by a loader registered with "
+        f"{list(BUILTIN_POLICIES)} or a checkpoint folder understood by a built-in loader or one registered with "
         "rynn.eval.policies.register_policy_loader"
     )
 

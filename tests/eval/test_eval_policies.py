@@ -18,7 +18,7 @@ from rynn.eval.policies import (
 @pytest.fixture
 def no_loaders(monkeypatch):
     monkeypatch.setattr(policies, "_LOADERS", [])
-    monkeypatch.setattr(policies, "CHECKPOINT_LOADER_MODULES", ("rynn._no_such_loader_module",))
+    monkeypatch.setattr(policies, "BUILTIN_LOADERS", ("rynn._no_such_loader_module:loader",))
 
 
 def test_random_policy_is_seeded_and_in_range():
@@ -69,7 +69,7 @@ def test_registered_loader_is_used_and_may_decline(no_loaders, tmp_path):
     register_policy_loader(accept)
     register_policy_loader(accept)  # registering twice keeps one copy
     assert policies.registered_policy_loaders() == [decline, accept]
-    with pytest.raises(ValueError, match="no registered loader accepted it"):
+    with pytest.raises(ValueError, match="no loader accepted it"):
         resolve_policy(str(tmp_path), {"mode": "continuous"})
     (tmp_path / "config.json").write_text("{}")
     assert resolve_policy(str(tmp_path)).name == "noop"

@@ -26,9 +26,8 @@ IMAGE_SIZE = 32
 
 @pytest.fixture
 def fresh_loaders(monkeypatch):
-    """The loaders in the order a fresh rynn-eval process registers them (CHECKPOINT_LOADER_MODULES' order); other
-    tests of a session may have imported rynn.policy first, which registers the rynn loader alone."""
-    monkeypatch.setattr(policies, "_LOADERS", [lerobot_loader, checkpoint_loader])
+    """The loaders of a fresh rynn-eval process: the built-ins only (another test may have registered one)."""
+    monkeypatch.setattr(policies, "_LOADERS", [])
 
 
 def act_config(inputs: dict | None = None, action_shape=(7,)) -> dict:
@@ -63,10 +62,7 @@ def test_file_names_are_lerobots():
 
 
 def test_rynn_eval_tries_the_lerobot_loader_before_the_rynn_one():
-    modules = policies.CHECKPOINT_LOADER_MODULES
-    assert modules.index(MODULE) < modules.index("rynn.policy")
-    assert policies._import_loader_modules() == []
-    assert lerobot_loader in policies.registered_policy_loaders()
+    assert policies.builtin_policy_loaders() == ([lerobot_loader, checkpoint_loader], [])
 
 
 @pytest.mark.slow
@@ -95,7 +91,7 @@ def test_not_a_policy_folder_gives_the_usual_error(tmp_path, fresh_loaders, caps
 
     (tmp_path / "config.json").write_text("[not, json")
     assert lerobot_loader(tmp_path, {}) is None
-    with pytest.raises(ValueError, match=r"cannot load a policy from checkpoint folder .*no registered loader "
+    with pytest.raises(ValueError, match=r"cannot load a policy from checkpoint folder .*no loader "
                                          r"accepted it \(tried \['lerobot_loader', 'checkpoint_loader'\]\)"):
         resolve_policy(str(tmp_path))
     with pytest.raises(ValueError, match=r"unknown policy .*expected one of \['expert', 'random', 'noop'\]"):

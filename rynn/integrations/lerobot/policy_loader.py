@@ -1,4 +1,4 @@
-"""LeRobot policies as rynn-eval policies: a loader registered with `rynn.eval.policies.register_policy_loader`.
+"""LeRobot policies as rynn-eval policies: a built-in loader of `rynn.eval.policies` (BUILTIN_LOADERS).
 
 The loader accepts a LeRobot policy folder (`pretrained_model/`: config.json with a `type`, model.safetensors and
 the policy_preprocessor / policy_postprocessor pipelines that lerobot-train saves beside them), a lerobot-train
@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from rynn.constants import ACTION, ACTION_DIM, OBS_IMAGES, OBS_STATE, STATE_DIM, TASK, VIEWS, image_key
-from rynn.eval.policies import CHUNK_COUNTER_ATTR, register_policy_loader
+from rynn.eval.policies import CHUNK_COUNTER_ATTR
 
 # LeRobot's file and folder names (lerobot.utils.constants, lerobot.configs.policies), spelled out because importing
 # LeRobot to read them takes seconds and the loader must decline foreign folders cheaply.
@@ -241,6 +241,3 @@ def lerobot_loader(path: Path, options: Mapping[str, Any]) -> LeRobotPolicyFacto
                          f"of {list(LOADER_KEYS)} or fields of its config: {fields}")
     opts = tuple(sorted((k, v) for k, v in options.items() if v is not None))
     return LeRobotPolicyFactory(str(folder.resolve()), opts, image_size)
-
-
-register_policy_loader(lerobot_loader)
