@@ -23,7 +23,7 @@ import torch
 from rynn.config import load_config
 from rynn.constants import SEG_ACTION, SEG_PAD, SEG_PROMPT, SEG_TARGET
 from rynn.model.mask import build_attention_mask
-from rynn.tokenizers.build import TokenizerBuildConfig
+from rynn.data.tokenizer_build import TokenizerBuildConfig
 from rynn.tokenizers.tokenizer_set import TokenizerSet
 from rynn.tokenizers.vq import VQTokenizer
 

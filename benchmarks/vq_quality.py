@@ -22,7 +22,7 @@ from pathlib import Path
 
 from rynn.config import load_config
 from rynn.data.synthetic import make_synthetic_dataset
-from rynn.tokenizers.build import TokenizerBuildConfig, build_tokenizers
+from rynn.data.tokenizer_build import TokenizerBuildConfig, build_tokenizers
 
 REPO = Path(__file__).resolve().parents[1]
 TARGET_PSNR, TARGET_USAGE = 28.0, 0.5

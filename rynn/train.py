@@ -423,12 +423,7 @@ def load_recipe(path: str | Path, overrides: list[str] | None = None) -> Recipe:
     return load_config(Recipe, path, overrides)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """`python -m rynn.train RECIPE [key=value ...]` (what `accelerate launch -m rynn.train` runs): rynn-train."""
-    from rynn.cli.train import main as cli_main
+if __name__ == "__main__":  # `python -m rynn.train RECIPE [key=value ...]`, what `accelerate launch -m rynn.train`
+    from rynn.cli.train import main  # runs: the rynn-train command (an entry point, like the CLI itself)
 
-    return cli_main(argv)
-
-
-if __name__ == "__main__":
     sys.exit(main())

@@ -7,7 +7,7 @@ import argparse
 from rynn.cli._startup import run_cli
 from rynn.data.cache import build_cache
 from rynn.data.lerobot_io import LeRobotSource
-from rynn.tokenizers.build import BUILD_CONFIG_FILE
+from rynn.data.tokenizer_build import BUILD_CONFIG_FILE
 from rynn.tokenizers.tokenizer_set import TokenizerSet
 
 

@@ -7,7 +7,7 @@ import argparse
 
 from rynn.cli._startup import run_cli
 from rynn.config import load_config
-from rynn.tokenizers.build import TokenizerBuildConfig, build_tokenizers, refit_state_action, summarize
+from rynn.data.tokenizer_build import TokenizerBuildConfig, build_tokenizers, refit_state_action, summarize
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:

@@ -16,8 +16,7 @@ import torch.nn.functional as F
 from torchmetrics.functional.image import peak_signal_noise_ratio
 from tqdm.auto import tqdm
 
-from rynn.data.lerobot_io import LeRobotSource
-from rynn.tokenizers.vq import VQConfig, VQTokenizer, resize_images, to_float
+from rynn.tokenizers.vq import VQConfig, VQTokenizer, to_float
 from rynn.tokenizers.vq_modules import PatchDiscriminator
 
 
@@ -54,16 +53,6 @@ class VQTrainConfig:
 
 def resolve_device(name: str) -> torch.device:
     return torch.device(("cuda" if torch.cuda.is_available() else "cpu") if name == "auto" else name)
-
-
-def load_frames(source: LeRobotSource, rows: np.ndarray, size: int, max_frames: int, seed: int,
-                batch_size: int = 256) -> np.ndarray:
-    """uint8 frames (N, size, size, 3) of every view at `rows`, subsampled (seeded) to at most max_frames."""
-    per_view = max(1, max_frames // len(source.views))
-    if len(rows) > per_view:
-        rows = np.sort(np.random.default_rng(seed).choice(rows, per_view, replace=False))
-    out = [resize_images(f, size) for v in source.views for _, f in source.iter_frames(v, batch_size, rows)]
-    return np.concatenate(out) if out else np.zeros((0, size, size, 3), np.uint8)
 
 
 def foreground_mask(x: torch.Tensor, threshold: float) -> torch.Tensor:

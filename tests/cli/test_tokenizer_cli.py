@@ -66,7 +66,7 @@ def test_unknown_config_keys_are_refused(synthetic_dataset, tmp_path):
 @pytest.mark.parametrize("name", ["tiny", "default", "paper"])
 def test_shipped_configs_load_and_have_the_documented_shapes(name):
     from rynn.config import load_config
-    from rynn.tokenizers.build import TokenizerBuildConfig
+    from rynn.data.tokenizer_build import TokenizerBuildConfig
 
     cfg = load_config(TokenizerBuildConfig, REPO_TOKENIZERS / f"{name}.yaml")
     expected = {"tiny": (64, 8, 8), "default": (128, 16, 8), "paper": (256, 16, 16)}[name]

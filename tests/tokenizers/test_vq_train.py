@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from rynn.tokenizers.vq import VQConfig
-from rynn.tokenizers.vq_train import VQTrainConfig, evaluate_vq, load_frames, train_vq
+from rynn.data.tokenizer_build import load_frames
+from rynn.tokenizers.vq_train import VQTrainConfig, evaluate_vq, train_vq
 
 SMALL = VQConfig(image_size=32, factor=8, codebook_size=32, code_dim=8, channels=(8, 16, 16, 16))
 

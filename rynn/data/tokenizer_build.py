@@ -1,5 +1,8 @@
 """Build a full TokenizerSet from a LeRobotDataset: train the VQ, train the text BPE, fit state/action stats.
 
+This is the data layer's side of the tokenizers: it reads the dataset and hands arrays to the builders of
+rynn.tokenizers (train_vq, TextTokenizer.train, StateActionTokenizer.fit), which never read a dataset themselves.
+
 The VQ trains on a seeded split of the episodes and reports PSNR / codebook usage on the held-out ones
 (`metrics.json` beside the tokenizers). Text and statistics use every episode of the dataset.
 """
@@ -21,8 +24,8 @@ from rynn.data.lerobot_io import LeRobotSource
 from rynn.tokenizers.state_action import StateActionConfig, StateActionTokenizer
 from rynn.tokenizers.text import TextConfig, TextTokenizer
 from rynn.tokenizers.tokenizer_set import TokenizerSet
-from rynn.tokenizers.vq import VQConfig
-from rynn.tokenizers.vq_train import VQTrainConfig, evaluate_vq, load_frames, train_vq
+from rynn.tokenizers.vq import VQConfig, resize_images
+from rynn.tokenizers.vq_train import VQTrainConfig, evaluate_vq, train_vq
 
 BUILD_CONFIG_FILE = "build_config.json"
 METRICS_FILE = "metrics.json"
@@ -41,6 +44,16 @@ class TokenizerBuildConfig:
 
     def __post_init__(self) -> None:
         self.views = tuple(self.views)
+
+
+def load_frames(source: LeRobotSource, rows: np.ndarray, size: int, max_frames: int, seed: int,
+                batch_size: int = 256) -> np.ndarray:
+    """uint8 frames (N, size, size, 3) of every view at `rows`, subsampled (seeded) to at most max_frames."""
+    per_view = max(1, max_frames // len(source.views))
+    if len(rows) > per_view:
+        rows = np.sort(np.random.default_rng(seed).choice(rows, per_view, replace=False))
+    out = [resize_images(f, size) for v in source.views for _, f in source.iter_frames(v, batch_size, rows)]
+    return np.concatenate(out) if out else np.zeros((0, size, size, 3), np.uint8)
 
 
 def build_tokenizers(cfg: TokenizerBuildConfig, dataset: str | Path, out: str | Path,
