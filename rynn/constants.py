@@ -21,6 +21,10 @@ def image_key(view: str) -> str:
 # Dimensions of the suite's proprioceptive state and action.
 STATE_DIM = 8  # eef position (3), eef axis-angle (3), two finger positions (2)
 ACTION_DIM = 7  # delta position (3), delta axis-angle (3), gripper (1)
+GRIPPER = ACTION_DIM - 1  # the gripper's index in an action
+GRIPPER_OPEN, GRIPPER_CLOSED = -1.0, 1.0  # its two commands (values in between close the fingers part way)
+MOTION_DIMS = tuple(range(GRIPPER))  # the action dimensions that move the gripper: translation, rotation
+DEFAULT_IMAGE_SIZE = 128  # render size (px) of the suite's views when nothing says otherwise
 
 # Sample kinds (the task marker token of each sample).
 KIND_VLA = 0

@@ -19,7 +19,7 @@ import numpy as np
 import torch
 
 from rynn import decoding as dec
-from rynn.constants import ACTION_DIM
+from rynn.constants import ACTION_DIM, GRIPPER, GRIPPER_CLOSED, GRIPPER_OPEN
 from rynn.data.samples import SampleBuilder, SampleConfig, VLAPrompt
 from rynn.loading import load_for_inference
 from rynn.model.rynn_model import RynnModel
@@ -28,7 +28,6 @@ from rynn.tokenizers import TokenizerSet
 
 MODES = ("continuous", "discrete")
 DECODINGS = ("auto", "parallel", "sequential", "uncached")
-GRIPPER = ACTION_DIM - 1  # the gripper's index in an action: -1 open, +1 closed
 
 
 @dataclass
@@ -203,7 +202,7 @@ class RynnPolicy:
         """Raw actions (B, K, A) as executed: the gripper snapped to -1/+1 when `binarize_gripper` is set."""
         if self.config.binarize_gripper:
             actions = actions.copy()
-            actions[..., GRIPPER] = np.where(actions[..., GRIPPER] >= 0.0, 1.0, -1.0)
+            actions[..., GRIPPER] = np.where(actions[..., GRIPPER] >= 0.0, GRIPPER_CLOSED, GRIPPER_OPEN)
         return actions
 
     def decode_action_ids(self, prompts: dec.PromptBatch, template: dec.Template,

@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from rynn.cli._startup import run_cli, start
+from rynn.constants import DEFAULT_IMAGE_SIZE
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -23,7 +24,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--init-state", type=int, default=0)
     p.add_argument("--horizon", type=int, default=10, help="steps to imagine (fewer if the expert finishes first)")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--image-size", type=int, default=128, help="simulator render size")
+    p.add_argument("--image-size", type=int, default=DEFAULT_IMAGE_SIZE, help="simulator render size")
     p.add_argument("--temperature", type=float, default=0.0, help="0 = greedy")
     p.add_argument("--top-k", type=int, default=None)
     p.add_argument("--seed", type=int, default=0, help="env reset seed and sampling seed")

@@ -11,6 +11,7 @@ from collections.abc import Sequence
 
 from rynn.cli._startup import run_cli, start
 from rynn.cli.eval import int_list, parse_tasks, sigterm_to_interrupt
+from rynn.constants import DEFAULT_IMAGE_SIZE
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -19,7 +20,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--suite", required=True, help="spatial | object | goal | long | all")
     p.add_argument("--tasks", type=parse_tasks, default=None, help="comma-separated task ids (default: all)")
     p.add_argument("--episodes-per-task", type=int, default=50, help="init states 0..N-1 of every task")
-    p.add_argument("--image-size", type=int, default=128)
+    p.add_argument("--image-size", type=int, default=DEFAULT_IMAGE_SIZE)
     p.add_argument("--out", required=True, help="dataset root (must not exist unless --resume)")
     p.add_argument("--videos", action="store_true", help="store cameras as mp4 video instead of images")
     p.add_argument("--workers", type=int, default=1, help="spawned rollout processes (the parent writes)")

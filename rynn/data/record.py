@@ -21,7 +21,9 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from rynn.constants import ACTION, ACTION_DIM, OBS_STATE, STATE_DIM, TASK, VIEWS, image_key
+from rynn.constants import (
+    ACTION, ACTION_DIM, DEFAULT_IMAGE_SIZE, GRIPPER, MOTION_DIMS, OBS_STATE, STATE_DIM, TASK, VIEWS, image_key,
+)
 from rynn.data.record_progress import (
     STATE_COMPLETE,
     STATE_INTERRUPTED,
@@ -45,7 +47,6 @@ RESUME_KEYS = ("suite", "image_size", "videos", "seed", "repo_id", "action_noise
 # DART noise goes on the translation by default: noise on the rotation too tilted the gripper at every step, and the
 # expert then spent three quarters of its frames straightening it (docs/RESULTS.md, section 5)
 TRANSLATION_DIMS = (0, 1, 2)
-MOTION_DIMS = (0, 1, 2, 3, 4, 5)
 
 
 @dataclass
@@ -56,7 +57,7 @@ class RecordConfig:
     out: Path
     tasks: tuple[int, ...] | None = None
     episodes_per_task: int = 50
-    image_size: int = 128
+    image_size: int = DEFAULT_IMAGE_SIZE
     videos: bool = False
     workers: int = 1
     resume: bool = False
@@ -74,7 +75,7 @@ class RecordConfig:
         self.action_noise_dims = tuple(int(d) for d in self.action_noise_dims)
         if not self.action_noise_dims or not set(self.action_noise_dims) <= set(MOTION_DIMS):
             raise ValueError(f"expected action_noise_dims among the motion dimensions {list(MOTION_DIMS)} (the "
-                             f"gripper, 6, stays clean), got {list(self.action_noise_dims)}")
+                             f"gripper, {GRIPPER}, stays clean), got {list(self.action_noise_dims)}")
         self.repo_id = self.repo_id or f"rynn/{self.suite}"
         for name in ("episodes_per_task", "image_size", "workers", "commit_every"):
             if getattr(self, name) < 1:
@@ -116,7 +117,7 @@ def is_noop(action: np.ndarray, previous: np.ndarray | None) -> bool:
     """True when `action` neither moves the gripper nor changes its command (the first action never is)."""
     if previous is None:
         return False
-    return bool(np.linalg.norm(action[:-1]) < NOOP_EPS and action[-1] == previous[-1])
+    return bool(np.linalg.norm(action[:GRIPPER]) < NOOP_EPS and action[GRIPPER] == previous[GRIPPER])
 
 
 @dataclass

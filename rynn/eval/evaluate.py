@@ -9,14 +9,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from rynn.constants import STATE_DIM
+from rynn.constants import DEFAULT_IMAGE_SIZE, STATE_DIM  # the size for policies that name none
 from rynn.eval.episode import EpisodeSpec
 from rynn.eval.harness import EnvFactory, SimEnvFactory, run_episodes
 from rynn.eval.policies import BUILTIN_POLICIES, PolicyFactory, resolve_policy
 from rynn.eval.report import VIDEOS_DIR, markdown_table, summarize, write_reports
 
 ALL_SUITES = "all"
-DEFAULT_IMAGE_SIZE = 128  # render size for policies that do not say what they were trained on
 
 
 @dataclass

@@ -29,6 +29,7 @@ from tqdm.auto import tqdm
 
 from rynn.eval.episode import EpisodeResult, EpisodeSpec, episode_seed, exception_reason, run_episode
 from rynn.eval.policies import Policy, PolicyFactory
+from rynn.constants import DEFAULT_IMAGE_SIZE
 
 log = logging.getLogger(__name__)
 
@@ -40,7 +41,7 @@ FAIL_WORKER_DIED = "worker process died (segfault or out of memory) before this 
 class SimEnvFactory:
     """Picklable `factory(suite, task) -> env` over `rynn.sim.make_env` (render=False: state-only observations)."""
 
-    image_size: int = 128
+    image_size: int = DEFAULT_IMAGE_SIZE
     render: bool = True
     object_state: bool = False  # the diagnostic state with every object's position (rynn.sim.env.RynnEnv)
 

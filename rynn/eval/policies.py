@@ -25,7 +25,7 @@ from typing import Any, Protocol, runtime_checkable
 import gymnasium as gym
 import numpy as np
 
-from rynn.constants import ACTION_DIM
+from rynn.constants import ACTION_DIM, GRIPPER, GRIPPER_OPEN
 
 CHUNK_COUNTER_ATTR = "num_chunks_predicted"
 SEED_METHOD = "seed"
@@ -36,7 +36,6 @@ BUILTIN_POLICIES = ("expert", "random", "noop")
 BUILTIN_LOADERS = ("rynn.integrations.lerobot.policy_loader:lerobot_loader",
                    "rynn.eval.checkpoint_policy:checkpoint_loader")
 
-GRIPPER_OPEN = -1.0
 
 
 @runtime_checkable
@@ -81,7 +80,7 @@ class NoopPolicy:
     def select_action(self, observation: Mapping[str, Any]) -> np.ndarray:
         """Zero motion, gripper open."""
         action = np.zeros(ACTION_DIM, dtype=np.float32)
-        action[-1] = GRIPPER_OPEN
+        action[GRIPPER] = GRIPPER_OPEN
         return action
 
 

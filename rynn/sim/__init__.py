@@ -12,6 +12,7 @@ import gymnasium as gym
 
 from rynn.sim.init_states import NUM_INIT_STATES
 from rynn.sim.spec import SuiteError, SuiteSpec, TaskSpec, list_suites, load_suite
+from rynn.constants import DEFAULT_IMAGE_SIZE
 
 __all__ = ["NUM_INIT_STATES", "SuiteError", "SuiteSpec", "TaskSpec", "env_id", "list_suites", "load_suite",
            "make_env"]
@@ -28,7 +29,7 @@ def _register() -> None:
             gym.register(id=env_id(suite), entry_point="rynn.sim.env:RynnEnv", kwargs={"suite": suite})
 
 
-def make_env(suite: str, task: int | str = 0, image_size: int = 128, depth: bool = False,
+def make_env(suite: str, task: int | str = 0, image_size: int = DEFAULT_IMAGE_SIZE, depth: bool = False,
              segmentation: bool = False, render: bool = True, **kwargs) -> gym.Env:
     """`gymnasium.make` of task `task` of `suite`; unknown suites or tasks raise SuiteError naming the valid ones."""
     if suite not in list_suites():

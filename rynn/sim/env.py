@@ -8,7 +8,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from rynn.constants import ACTION_DIM, VIEWS
+from rynn.constants import ACTION_DIM, DEFAULT_IMAGE_SIZE, GRIPPER, VIEWS
 from rynn.sim.assets import BURNER_OFF, BURNER_ON, KINDS
 from rynn.sim.init_states import NUM_INIT_STATES, init_state
 from rynn.sim.predicates import goal_reached, turned_on
@@ -65,7 +65,7 @@ class RynnEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
-    def __init__(self, suite: str, task: int | str = 0, image_size: int = 128, depth: bool = False,
+    def __init__(self, suite: str, task: int | str = 0, image_size: int = DEFAULT_IMAGE_SIZE, depth: bool = False,
                  segmentation: bool = False, render: bool = True, render_mode: str | None = None,
                  object_state: bool = False):
         if not isinstance(image_size, int) or not 8 <= image_size <= MAX_IMAGE_SIZE:
@@ -173,7 +173,7 @@ class RynnEnv(gym.Env):
         mujoco.mju_mulQuat(quat, axis_angle_to_quat(ROT_SCALE * a[3:6]), w.target_quat)
         mujoco.mju_normalize4(quat)
         d.mocap_quat[w.mocap_target] = quat
-        d.ctrl[:] = FINGER_OPEN * (1.0 - a[6]) / 2.0
+        d.ctrl[:] = FINGER_OPEN * (1.0 - a[GRIPPER]) / 2.0
 
     def _update_burners(self) -> None:
         for name, gid in self._burners.items():

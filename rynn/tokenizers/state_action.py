@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from rynn.config import from_dict, to_dict
+from rynn.constants import GRIPPER
 
 KINDS = ("state", "action")
 CONFIG_FILE = "config.json"
@@ -35,7 +36,7 @@ class StateActionConfig:
     margin: float = 0.0  # widen each fitted [low, high] by margin * span on both sides
     min_span: float = 0.0  # ... and to at least this width (raw units), centred on the fitted range
     state_keep_dims: tuple[int, ...] = ()
-    action_keep_dims: tuple[int, ...] = (6,)  # the gripper: -1 open, +1 closed
+    action_keep_dims: tuple[int, ...] = (GRIPPER,)  # the gripper: already -1 open, +1 closed
 
     def __post_init__(self) -> None:
         if not 2 <= self.n_bins <= 65536:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from rynn.constants import ACTION_DIM
+from rynn.constants import ACTION_DIM, GRIPPER
 from rynn.sim.env import POS_SCALE, ROT_SCALE, quat_to_axis_angle
 from rynn.sim.world import World, yaw_quat
 
@@ -56,7 +56,7 @@ def action_towards(world: World, target: Target) -> np.ndarray:
     a[:3] = dp * min(1.0, target.speed / norm) if norm > 1e-9 else 0.0
     rot = rotation_error(world, target.yaw, commanded=True) / ROT_SCALE
     a[3:6] = np.clip(rot, -1.0, 1.0)
-    a[6] = target.grip
+    a[GRIPPER] = target.grip
     return a
 
 
