@@ -38,7 +38,7 @@ class InferenceBundle:
     @property
     def image_size(self) -> int:
         """The render size (px) the model's views were trained on."""
-        return next(iter(self.layout.image_size.values()))
+        return self.layout.render_size
 
 
 def load_for_inference(folder: str | Path, map_location: str | torch.device = "cpu") -> InferenceBundle:

@@ -115,7 +115,7 @@ def checkpoint_loader(path: Path, options: Mapping[str, Any]) -> CheckpointPolic
 
     layout = layout_of(path, model_config, tokenizers.vq.config.image_size)  # refuses a folder without one
     state_dim = tokenizers.state_action.dim("state") if layout.use_state else None
-    return CheckpointPolicyFactory(str(path.resolve()), opts, next(iter(layout.image_size.values())), state_dim)
+    return CheckpointPolicyFactory(str(path.resolve()), opts, layout.render_size, state_dim)
 
 
 def trained_image_size(folder: Path) -> int:
@@ -124,4 +124,4 @@ def trained_image_size(folder: Path) -> int:
 
     config, _, tokenizers = check_model_folder(folder)
     _require_tokenizers(folder, tokenizers)
-    return next(iter(layout_of(Path(folder), config, tokenizers.vq.config.image_size).image_size.values()))
+    return layout_of(Path(folder), config, tokenizers.vq.config.image_size).render_size

@@ -144,6 +144,11 @@ class LayoutConfig:
         bad = {v: s for v, s in self.image_size.items() if not (isinstance(s, int) and s > 0)}
         _check(not bad, f"layout.image_size must map each view to a size in px > 0, got {bad}")
 
+    @property
+    def render_size(self) -> int:
+        """The side (px) the env renders at for this model: one VQ encodes every view, so they share it."""
+        return next(iter(self.image_size.values()))
+
 
 @dataclass
 class RynnConfig:
