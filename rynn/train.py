@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 from accelerate import Accelerator
 from accelerate.utils import set_seed
@@ -53,6 +54,9 @@ class DataConfig:
     num_workers: int = 0
     shifts: int = 0  # augmentation: cache this many shifted encodings per frame and train on all of them
     shift_px: int = 4  # largest shift (px, both axes) of a shifted encoding
+    # Every batch holds one sample kind (the epoch's leftovers aside): a VLA batch is then padded to the policy
+    # prompt, not to the longer world-model sample beside it (StepBatches; benchmarks/train_speed.py --grouped)
+    group_by_kind: bool = False
 
     def __post_init__(self) -> None:
         self.datasets = tuple(self.datasets)
@@ -169,19 +173,44 @@ class StepBatches:
 
     The stream is the concatenation of seeded per-epoch permutations; global micro-batch g covers stream
     positions [g * B * W, (g + 1) * B * W) and process r takes its r-th slice of B.
+
+    kinds (n,) optional: the sample kind of every item. Each epoch's permutation is then regrouped so that every
+    global micro-batch holds items of one kind (the at most one partial window of each kind shares a mixed one),
+    in a seeded order of windows. Padding follows the longest item of a batch, so a batch of policy samples is
+    no longer padded to the world-model sample that happens to sit beside it.
     """
 
-    def __init__(self, n: int, batch_size: int, seed: int, start: int, rank: int, world: int) -> None:
+    def __init__(self, n: int, batch_size: int, seed: int, start: int, rank: int, world: int,
+                 kinds: np.ndarray | None = None) -> None:
         if n <= 0:
             raise ValueError("the training set is empty")
+        if kinds is not None and len(kinds) != n:
+            raise ValueError(f"kinds must give the kind of each of the {n} items, got {len(kinds)}")
         self.n, self.b, self.seed, self.start, self.rank, self.world = n, batch_size, seed, start, rank, world
+        self.kinds = None if kinds is None else torch.as_tensor(np.asarray(kinds))
         self._perms: dict[int, torch.Tensor] = {}
 
     def _perm(self, epoch: int) -> torch.Tensor:
         if epoch not in self._perms:  # keep this epoch and the one before (a batch may straddle both)
             self._perms = {e: v for e, v in self._perms.items() if e == epoch - 1}
-            self._perms[epoch] = torch.randperm(self.n, generator=torch.Generator().manual_seed(self.seed + epoch))
+            gen = torch.Generator().manual_seed(self.seed + epoch)
+            perm = torch.randperm(self.n, generator=gen)
+            self._perms[epoch] = perm if self.kinds is None else self._grouped(perm, gen)
         return self._perms[epoch]
+
+    def _grouped(self, perm: torch.Tensor, gen: torch.Generator) -> torch.Tensor:
+        """perm regrouped into windows of B * W items of one kind, the windows in a seeded order."""
+        window = self.b * self.world
+        windows, rest = [], []
+        for kind in torch.unique(self.kinds):
+            items = perm[self.kinds[perm] == kind]
+            full = len(items) // window * window
+            windows += list(items[:full].split(window))
+            rest.append(items[full:])
+        leftover = torch.cat(rest)
+        windows += list(leftover.split(window)) if len(leftover) else []
+        order = torch.randperm(len(windows), generator=gen).tolist()
+        return torch.cat([windows[i] for i in order])
 
     def batch(self, g: int) -> list[int]:
         first = (g * self.world + self.rank) * self.b
@@ -192,6 +221,12 @@ class StepBatches:
         while True:
             yield self.batch(g)
             g += 1
+
+
+def dataset_kinds(dataset: Dataset) -> np.ndarray:
+    """The kind of every item of a MixedDataset or a ConcatDataset of them."""
+    parts = dataset.datasets if isinstance(dataset, ConcatDataset) else [dataset]
+    return np.concatenate([part.kinds() for part in parts])
 
 
 def _loader(dataset: Dataset, sampler: StepBatches, data: TrainingData, workers: int) -> DataLoader:
@@ -385,8 +420,9 @@ def _sigterm_as_interrupt() -> Iterator[None]:
 def _loop(run: Run, on_step: Callable[[int, dict[str, float]], None] | None) -> dict[str, float]:
     """Train from run.step to train.steps, logging, evaluating and checkpointing on schedule."""
     acc, recipe, cfg = run.accelerator, run.recipe, run.recipe.train
+    kinds = dataset_kinds(run.data.train) if recipe.data.group_by_kind else None
     sampler = StepBatches(len(run.data.train), cfg.batch_size, cfg.seed, start=run.step * cfg.grad_accum,
-                          rank=acc.process_index, world=acc.num_processes)
+                          rank=acc.process_index, world=acc.num_processes, kinds=kinds)
     batches = iter(_loader(run.data.train, sampler, run.data, recipe.data.num_workers))
     bar = tqdm(total=cfg.steps, initial=run.step, disable=not acc.is_main_process, desc=recipe.name)
     last: dict[str, float] = {}

@@ -161,3 +161,21 @@ def test_sigterm_saves_the_current_step_and_exits(data_dir, tmp_path):
     assert proc.wait(timeout=120) == 130
     last = ckpt.latest(tmp_path / "term")
     assert last is not None and 0 < int(last.name.removeprefix("step_")) < 100000
+
+
+def test_grouped_batches_hold_one_kind_and_still_cover_every_item_each_epoch():
+    kinds = np.array([0] * 37 + [1] * 11)  # 37 VLA items, 11 world-model items
+    n, b = len(kinds), 4
+    for world in (1, 2):
+        samplers = [StepBatches(n, b, seed=5, start=0, rank=r, world=world, kinds=kinds) for r in range(world)]
+        per_epoch = n // (b * world)
+        windows = [sum((s.batch(g) for s in samplers), []) for g in range(per_epoch)]
+        mixed = [w for w in windows if len(set(kinds[w])) > 1]
+        assert len(mixed) <= 1  # only the leftovers of the two kinds share a window
+        assert sorted(sum(windows, [])) == sorted(samplers[0]._perm(0)[: per_epoch * b * world].tolist())
+        assert sorted(samplers[0]._perm(0).tolist()) == list(range(n))  # a permutation: every item once
+    a = StepBatches(n, b, seed=5, start=0, rank=0, world=1, kinds=kinds)
+    assert a.batch(3) == StepBatches(n, b, seed=5, start=3, rank=0, world=1, kinds=kinds).batch(3)
+    assert a.batch(0) != StepBatches(n, b, seed=6, start=0, rank=0, world=1, kinds=kinds).batch(0)
+    with pytest.raises(ValueError, match="kinds must give the kind of each of the 48 items"):
+        StepBatches(n, b, seed=5, start=0, rank=0, world=1, kinds=kinds[:-1])

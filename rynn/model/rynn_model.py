@@ -23,6 +23,7 @@ from rynn.model.continuous_head import ContinuousActionHead
 from rynn.model.image_embed import ImageEmbedding, image_grid_index
 from rynn.model.losses import check_batch, l1_loss, token_losses
 from rynn.model.mask import build_attention_mask
+from rynn.model.value_embed import ValueEmbedding
 
 
 class RynnModel(nn.Module):
@@ -42,6 +43,8 @@ class RynnModel(nn.Module):
         config.image_embed.check_filled()
         init_std = float(getattr(self.backbone.config, "initializer_range", 0.02))
         self.image_embed = (ImageEmbedding(config.image_embed, d_model, init_std) if config.image_embed.enabled
+                            else None)
+        self.value_embed = (ValueEmbedding(config.value_embed, d_model, init_std) if config.value_embed.enabled
                             else None)
         self.action_head = (
             ContinuousActionHead(config.head, d_model, config.chunk_size, config.action_dim)
@@ -64,6 +67,8 @@ class RynnModel(nn.Module):
         """Input embeddings (B, q, D) of tokens ids (B, q) at positions pos (default 0..q-1); with a KV cache,
         past_ids/past_pos (B, L) are the tokens already fed (an image token's grid place can depend on them)."""
         emb = self.backbone.get_input_embeddings()(ids)  # (B, q, D)
+        if self.value_embed is not None:
+            emb = self.value_embed(ids, emb)
         if self.image_embed is None:
             return emb
         if pos is None:
@@ -112,9 +117,13 @@ class RynnModel(nn.Module):
         if cfg.loss.z_loss > 0:
             loss = loss + cfg.loss.z_loss * terms["z"]
         if self.action_head is not None:
-            pred = self.continuous_actions(hidden, batch[SEGMENT_IDS])  # (B, K, A)
-            step_mask = batch[ACTION_MASK] & (batch[KIND] == KIND_VLA)[:, None]  # (B, K)
-            terms["action_l1"] = l1_loss(pred, batch[ACTIONS], step_mask)
+            # The head runs on the policy samples only (on the first row when there are none, its L1 then a
+            # zero that keeps every parameter in the graph, as DDP wants).
+            rows = (batch[KIND] == KIND_VLA).nonzero().squeeze(1)  # (B_vla,)
+            rows = rows if len(rows) else torch.zeros(1, dtype=torch.long, device=hidden.device)
+            pred = self.continuous_actions(hidden[rows], batch[SEGMENT_IDS][rows])  # (B_vla, K, A)
+            step_mask = batch[ACTION_MASK][rows] & (batch[KIND][rows] == KIND_VLA)[:, None]  # (B_vla, K)
+            terms["action_l1"] = l1_loss(pred, batch[ACTIONS][rows], step_mask)
             loss = loss + cfg.loss.alpha * terms["action_l1"]
         names = ["acc/action_token" if k == "action_acc" else f"loss/{k}" for k in terms] + ["loss/total"]
         values = torch.stack([v.detach().float() for v in [*terms.values(), loss]]).tolist()  # one device sync

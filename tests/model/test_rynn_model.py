@@ -8,7 +8,7 @@ import pytest
 import torch
 from synthetic_batches import make_batch
 
-from rynn.constants import SEG_ACTION, SEG_PROMPT
+from rynn.constants import KIND_VLA, SEG_ACTION, SEG_PROMPT
 from rynn.model.losses import BadBatchError
 from rynn.model.rynn_model import RynnModel
 
@@ -35,6 +35,25 @@ def test_loss_terms_come_from_their_own_samples(tiny_config, vocab):
     _, only_wm = model(make_batch(vocab, n_vla=0, n_wm=2))
     assert only_vla["loss/image_ce"] == 0.0 and only_vla["loss/action_ce"] > 0
     assert only_wm["loss/action_ce"] == 0.0 and only_wm["loss/action_l1"] == 0.0 and only_wm["loss/image_ce"] > 0
+
+
+def test_the_continuous_head_reads_policy_samples_only_and_stays_in_the_graph(tiny_config, vocab):
+    """A mixed batch's L1 equals the head run on its VLA rows alone; a world-model-only batch still gives every
+    head parameter a (zero) gradient, as DDP wants of a batch that holds one sample kind."""
+    model = _model(tiny_config)
+    batch = make_batch(vocab, n_vla=2, n_wm=2)
+    _, logs = model(batch)
+    vla = (batch["kind"] == KIND_VLA).nonzero().squeeze(1)
+    with torch.no_grad():
+        hidden = model.hidden_states(batch["input_ids"][vla], batch["segment_ids"][vla])
+        pred = model.continuous_actions(hidden, batch["segment_ids"][vla])
+    expected = (pred - batch["actions"][vla]).abs().mean(-1)[batch["action_mask"][vla]].mean()
+    assert logs["loss/action_l1"] == pytest.approx(expected.item(), rel=1e-5)
+    loss, logs = model(make_batch(vocab, n_vla=0, n_wm=2))
+    loss.backward()
+    assert logs["loss/action_l1"] == 0.0
+    grads = [p.grad for p in model.action_head.parameters()]
+    assert all(g is not None and not g.any() for g in grads)
 
 
 def _step_positions(batch, row: int, step: int) -> torch.Tensor:
