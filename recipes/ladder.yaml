@@ -32,6 +32,7 @@ vars:
   steps: 1100
   steps_h1: 1100
   steps_small: 2000              # the half-width rung's steps: its step takes 0.51x h1_wm's (benchmarks/train_speed.py)
+  steps_grouped: 2350            # small with one sample kind per batch: its step takes 0.85x small's (section 7)
   fg_weight: 4.0                 # VQ lever: extra loss weight of foreground (object) pixels
   dart_sigma: 0.2                # DART: noise on the executed motion of the recorded demos (labels stay clean)
   first_heldout: 40
@@ -125,6 +126,27 @@ stages:
           "model.history=1", "data.wm_ratio=0.2", "model.backbone.hidden_size=128",
           "model.backbone.intermediate_size=344"]
     outputs: ["{out}/small/checkpoints/last"]
+  # Section 7: on top of small, batches of one sample kind (data.group_by_kind): a policy batch is padded to the
+  # policy prompt, not to a world-model sample, and the continuous head runs on policy samples only, so the same
+  # wall time holds {steps_grouped} steps
+  #   rynn-pipeline recipes/ladder.yaml --only train_small_grouped
+  - name: train_small_grouped
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=small_grouped,
+          "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
+          "data.cache_dir={out}/cache", "train.steps={steps_grouped}", "train.eval_every=200",
+          "train.save_every=200", "model.history=1", "data.wm_ratio=0.2", "model.backbone.hidden_size=128",
+          "model.backbone.intermediate_size=344", "data.group_by_kind=true"]
+    outputs: ["{out}/small_grouped/checkpoints/last"]
+  # and on top of small_grouped, state and action tokens that also embed the value of their bin
+  # (model.value_embed.enabled): the same steps (the value terms cost no measurable time)
+  #   rynn-pipeline recipes/ladder.yaml --only train_small_value
+  - name: train_small_value
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=small_value,
+          "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
+          "data.cache_dir={out}/cache", "train.steps={steps_grouped}", "train.eval_every=200",
+          "train.save_every=200", "model.history=1", "data.wm_ratio=0.2", "model.backbone.hidden_size=128",
+          "model.backbone.intermediate_size=344", "data.group_by_kind=true", "model.value_embed.enabled=true"]
+    outputs: ["{out}/small_value/checkpoints/last"]
   # Lever 6, a diagnostic and never a result: h1_wm with every object's position appended to the state tokens
   # (rynn-record --object-state; the bins refitted on that state, the VQ and text model the ladder's). If it does
   # not approach the state-based MLP's 94%, the model or the training is at fault too, not only perception.

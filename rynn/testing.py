@@ -18,7 +18,7 @@ import torch
 
 from rynn.constants import ACTION_DIM, STATE_DIM, VIEWS
 from rynn.data.synthetic import SYNTHETIC_TASKS
-from rynn.model.config import BackboneConfig, ContinuousHeadConfig, ImageEmbedConfig, RynnConfig
+from rynn.model.config import BackboneConfig, ContinuousHeadConfig, ImageEmbedConfig, RynnConfig, ValueEmbedConfig
 from rynn.model.image_embed import codebook_vectors, with_tokenizer_layout
 from rynn.model.rynn_model import RynnModel
 from rynn.tokenizers import (
@@ -46,6 +46,7 @@ class TinySpec:
     attn_implementation: str = "sdpa"  # or "eager"
     seed: int = 0
     image_embed: tuple[str, ...] = ()  # any of "codebook", "pos2d" (rynn/model/image_embed.py)
+    value_embed: bool = False  # state and action bins embed their value (rynn/model/value_embed.py)
     state_dim: int = STATE_DIM  # larger for the diagnostic object state (rynn.sim.spec.object_state_dim)
     extra_texts: tuple[str, ...] = field(default_factory=tuple)
 
@@ -83,6 +84,7 @@ def tiny_config(spec: TinySpec, tokenizers: TokenizerSet) -> RynnConfig:
                                 attn_implementation=spec.attn_implementation),
         head=ContinuousHeadConfig(hidden_size=spec.head_hidden, num_layers=1, num_heads=4),
         image_embed=ImageEmbedConfig(codebook="codebook" in spec.image_embed, pos2d="pos2d" in spec.image_embed),
+        value_embed=ValueEmbedConfig(enabled=spec.value_embed),
     ).with_vocab(len(tokenizers.vocab), tokenizers.fingerprint())
     return with_tokenizer_layout(config, tokenizers).with_layout(True, 48, spec.image_size)
 

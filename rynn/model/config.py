@@ -130,6 +130,32 @@ class ImageEmbedConfig:
 
 
 @dataclass
+class ValueEmbedConfig:
+    """Whether state and action bin tokens also embed the value their bin stands for (rynn/model/value_embed.py).
+
+    A bin token's plain embedding is a random vector of an arbitrary id, so neighbouring bins start unrelated and
+    a bin the demos rarely visit stays untrained: the policy must see every value to learn it. With `enabled`,
+    the embedding also holds a learned projection of Fourier features of the bin centre, smooth in the value.
+    The id ranges are filled from the vocabulary when a run is set up (`with_value_layout`).
+    """
+
+    enabled: bool = False
+    frequencies: int = 8  # sin / cos of k * pi * value for k = 1..frequencies, beside the value itself
+    state_range: tuple[int, int] = (0, 0)
+    action_range: tuple[int, int] = (0, 0)
+
+    def __post_init__(self) -> None:
+        self.state_range, self.action_range = tuple(self.state_range), tuple(self.action_range)
+        _check(self.frequencies >= 0, f"value_embed.frequencies must be >= 0, got {self.frequencies}")
+
+    def check_filled(self) -> None:
+        """An enabled value embedding needs the vocabulary's state and action ranges (filled at set-up)."""
+        ranges = (self.state_range, self.action_range)
+        _check(not self.enabled or all(len(r) == 2 and r[1] > r[0] for r in ranges),
+               f"value_embed is enabled but its vocabulary ranges are not filled in: {self}")
+
+
+@dataclass
 class LayoutConfig:
     """What a model reads besides the history, views and chunk at RynnConfig's top level: whether the state is in
     the prompt, the instruction's token budget, and the render size of each view. Filled when a run is set up
@@ -170,6 +196,7 @@ class RynnConfig:
     head: ContinuousHeadConfig = field(default_factory=ContinuousHeadConfig)
     loss: LossConfig = field(default_factory=LossConfig)
     image_embed: ImageEmbedConfig = field(default_factory=ImageEmbedConfig)
+    value_embed: ValueEmbedConfig = field(default_factory=ValueEmbedConfig)
     tokenizer_fingerprint: str = ""  # TokenizerSet.fingerprint() of the tokenizers this model was built for
     layout: LayoutConfig | None = None  # filled at set-up; None in a recipe and in folders of older rynn versions
 
@@ -199,6 +226,11 @@ class RynnConfig:
         emb = dataclasses.replace(self.image_embed, code_dim=code_dim, grid=grid, image_range=tuple(image_range),
                                   boi_id=boi_id)
         return dataclasses.replace(self, image_embed=emb)
+
+    def with_value_layout(self, state_range: tuple[int, int], action_range: tuple[int, int]) -> RynnConfig:
+        """A copy whose value_embed knows the vocabulary's state and action bin id ranges."""
+        emb = dataclasses.replace(self.value_embed, state_range=tuple(state_range), action_range=tuple(action_range))
+        return dataclasses.replace(self, value_embed=emb)
 
     def to_dict(self) -> dict[str, Any]:
         return to_dict(self)

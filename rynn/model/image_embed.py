@@ -68,10 +68,10 @@ class ImageEmbedding(nn.Module):
 
 
 def with_tokenizer_layout(config, tokenizers):
-    """`config` (a RynnConfig) with its image_embed layout filled from a TokenizerSet."""
-    vq = tokenizers.vq
-    return config.with_image_layout(vq.config.code_dim, vq.config.grid, tokenizers.vocab.range("image"),
-                                    tokenizers.vocab.special("boi"))
+    """`config` (a RynnConfig) with its image_embed and value_embed layouts filled from a TokenizerSet."""
+    vq, vocab = tokenizers.vq, tokenizers.vocab
+    config = config.with_image_layout(vq.config.code_dim, vq.config.grid, vocab.range("image"), vocab.special("boi"))
+    return config.with_value_layout(vocab.range("state"), vocab.range("action"))
 
 
 @torch.no_grad()
