@@ -104,3 +104,21 @@ def test_world_model_input_actions_are_plain_causal_prompt():
 def test_bad_shape_is_refused():
     with pytest.raises(ValueError, match=r"expected segment_ids of shape \(B, T\), got \(5,\)"):
         build_attention_mask(torch.zeros(5, dtype=torch.long))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_float_mask_follows_the_bool_mask_on_right_padded_and_unpadded_batches(seed):
+    seg = random_batch(seed, b=6)
+    shortest = int((seg != SEG_PAD).sum(1).min())
+    for s in (seg, seg[:, :shortest]):  # right-padded, and cut to a batch with no pads
+        assert torch.equal(build_attention_mask(s)[:, 0] == 0, reference_allowed(s))
+
+
+def test_a_returned_mask_never_shares_memory_with_the_cached_patterns():
+    seg = random_batch(3)
+    first = build_allowed(seg)
+    first[:] = False
+    mask = build_attention_mask(seg)
+    mask.fill_(1.0)
+    assert torch.equal(build_allowed(seg), reference_allowed(seg))
+    assert (build_attention_mask(seg)[:, 0] == 0).equal(reference_allowed(seg))
