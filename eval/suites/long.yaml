@@ -28,60 +28,100 @@ scenes:
 tasks:
   - name: open_drawer_put_block_inside
     instruction: open the drawer and put the red block inside it
+    paraphrases:
+      - open the drawer and place the red block inside it
+      - pull the drawer open, then put the red block in it
+      - the drawer should be opened and the red cube put inside
     scene: kitchen
     goal:
       - Open(cabinet)
       - In(red_block, cabinet)
   - name: block_in_drawer_close
     instruction: put the red block in the open drawer and close it
+    paraphrases:
+      - place the red block in the open drawer and close the drawer
+      - drop the red block into the open drawer, then shut it
+      - the red cube goes in the open drawer, and then the drawer is closed
     scene: kitchen_open_drawer
     goal:
       - In(red_block, cabinet)
       - Close(cabinet)
   - name: stove_on_bowl_on_stove
     instruction: turn on the stove and put the bowl on it
+    paraphrases:
+      - switch on the stove and put the bowl on it
+      - turn the stove on, then set the bowl on top of it
+      - the stove should be lit and the bowl placed on it
     scene: kitchen
     goal:
       - TurnOn(stove)
       - On(bowl, stove)
   - name: block_on_plate_block_in_basket
     instruction: put the red block on the plate and the blue block in the basket
+    paraphrases:
+      - place the red block on the plate and the blue block in the basket
+      - set the red block on the plate, then drop the blue block into the basket
+      - the red cube goes on the plate and the blue cube in the basket
     scene: table
     goal:
       - On(red_block, plate)
       - In(blue_block, basket)
   - name: both_blocks_in_basket
     instruction: put both the red block and the yellow block in the basket
+    paraphrases:
+      - place both the red block and the yellow block in the basket
+      - drop the red block and then the yellow block into the basket
+      - the red cube and the yellow cube both go in the basket
     scene: table
     goal:
       - In(red_block, basket)
       - In(yellow_block, basket)
   - name: cylinder_in_bowl_bowl_on_plate
     instruction: put the green cylinder in the bowl and then put the bowl on the plate
+    paraphrases:
+      - place the green cylinder in the bowl and then place the bowl on the plate
+      - drop the green cylinder into the bowl, then set the bowl on the plate
+      - the green cylinder goes in the bowl, and the bowl then goes on the plate
     scene: table
     goal:
       - In(green_cylinder, bowl)
       - On(bowl, plate)
   - name: plate_to_mat_block_on_plate
     instruction: push the plate onto the green mat and put the red block on it
+    paraphrases:
+      - push the plate onto the green mat and place the red block on it
+      - slide the plate onto the green mat, then set the red block on the plate
+      - the plate should be pushed onto the green mat and the red cube put on it
     scene: kitchen
     goal:
       - On(plate, mat)
       - On(red_block, plate)
   - name: open_drawer_turn_on_stove
     instruction: open the drawer and turn on the stove
+    paraphrases:
+      - open the drawer and switch on the stove
+      - pull the drawer open, then turn the stove on
+      - the drawer should be opened and the stove lit
     scene: kitchen
     goal:
       - Open(cabinet)
       - TurnOn(stove)
   - name: cylinder_on_stove_block_in_bowl
     instruction: put the blue cylinder on the stove and the red block in the bowl
+    paraphrases:
+      - place the blue cylinder on the stove and the red block in the bowl
+      - set the blue cylinder on the stove, then drop the red block into the bowl
+      - the blue cylinder goes on the stove and the red cube in the bowl
     scene: kitchen
     goal:
       - On(blue_cylinder, stove)
       - In(red_block, bowl)
   - name: yellow_block_on_plate_close_drawer
     instruction: put the yellow block on the plate and close the drawer
+    paraphrases:
+      - place the yellow block on the plate and close the drawer
+      - set the yellow block on the plate, then shut the drawer
+      - the yellow cube goes on the plate and the drawer gets closed
     scene: kitchen_open_drawer
     goal:
       - On(yellow_block, plate)

@@ -18,51 +18,91 @@ scenes:
 tasks:
   - name: red_block
     instruction: put the red block in the basket
+    paraphrases:
+      - place the red block in the basket
+      - drop the red block into the basket
+      - the red cube goes in the basket
     scene: shelf_of_ten
     goal:
       - In(red_block, basket)
   - name: green_cylinder
     instruction: put the green cylinder in the basket
+    paraphrases:
+      - place the green cylinder in the basket
+      - drop the green cylinder into the basket
+      - the green cylinder goes in the basket
     scene: shelf_of_ten
     goal:
       - In(green_cylinder, basket)
   - name: blue_block
     instruction: put the blue block in the basket
+    paraphrases:
+      - place the blue block in the basket
+      - drop the blue block into the basket
+      - the blue cube goes in the basket
     scene: shelf_of_ten
     goal:
       - In(blue_block, basket)
   - name: yellow_cylinder
     instruction: put the yellow cylinder in the basket
+    paraphrases:
+      - place the yellow cylinder in the basket
+      - drop the yellow cylinder into the basket
+      - the yellow cylinder goes in the basket
     scene: shelf_of_ten
     goal:
       - In(yellow_cylinder, basket)
   - name: purple_block
     instruction: put the purple block in the basket
+    paraphrases:
+      - place the purple block in the basket
+      - drop the purple block into the basket
+      - the purple cube goes in the basket
     scene: shelf_of_ten
     goal:
       - In(purple_block, basket)
   - name: pink_cylinder
     instruction: put the pink cylinder in the basket
+    paraphrases:
+      - place the pink cylinder in the basket
+      - drop the pink cylinder into the basket
+      - the pink cylinder goes in the basket
     scene: shelf_of_ten
     goal:
       - In(pink_cylinder, basket)
   - name: yellow_block
     instruction: put the yellow block in the basket
+    paraphrases:
+      - place the yellow block in the basket
+      - drop the yellow block into the basket
+      - the yellow cube goes in the basket
     scene: shelf_of_ten
     goal:
       - In(yellow_block, basket)
   - name: bowl
     instruction: put the orange bowl in the basket
+    paraphrases:
+      - place the orange bowl in the basket
+      - lift the orange bowl into the basket
+      - the orange bowl goes in the basket
     scene: shelf_of_ten
     goal:
       - In(bowl, basket)
   - name: red_cylinder
     instruction: put the red cylinder in the basket
+    paraphrases:
+      - place the red cylinder in the basket
+      - drop the red cylinder into the basket
+      - the red cylinder goes in the basket
     scene: shelf_of_ten
     goal:
       - In(red_cylinder, basket)
   - name: green_block
     instruction: put the green block in the basket
+    paraphrases:
+      - place the green block in the basket
+      - drop the green block into the basket
+      - the green cube goes in the basket
     scene: shelf_of_ten
     goal:
       - In(green_block, basket)

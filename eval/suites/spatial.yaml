@@ -67,51 +67,91 @@ scenes:
 tasks:
   - name: between_plate_and_bowl
     instruction: pick up the red block between the plate and the bowl and place it on the plate
+    paraphrases:
+      - pick up the red block that is between the plate and the bowl and put it on the plate
+      - take the red block lying between the bowl and the plate and set it down on the plate
+      - the red cube between the plate and the bowl goes onto the plate
     scene: between_plate_and_bowl
     goal:
       - On(red_block_a, plate)
   - name: next_to_bowl
     instruction: pick up the red block next to the bowl and place it on the plate
+    paraphrases:
+      - pick up the red block beside the bowl and put it on the plate
+      - take the red block that sits next to the bowl and set it on the plate
+      - move the red cube right by the bowl onto the plate
     scene: next_to_bowl
     goal:
       - On(red_block_a, plate)
   - name: left_side
     instruction: pick up the red block on the left side of the table and place it on the plate
+    paraphrases:
+      - pick up the red block on the table's left side and put it on the plate
+      - take the red block at the left of the table and set it down on the plate
+      - the red cube on the left half of the table goes onto the plate
     scene: left_side
     goal:
       - On(red_block_a, plate)
   - name: front_of_plate
     instruction: pick up the red block in front of the plate and place it on the plate
+    paraphrases:
+      - pick up the red block that is in front of the plate and put it on the plate
+      - take the red block just in front of the plate and set it on the plate
+      - move the red cube sitting in front of the plate onto the plate
     scene: front_of_plate
     goal:
       - On(red_block_a, plate)
   - name: front_of_table
     instruction: pick up the red block at the front of the table and place it on the plate
+    paraphrases:
+      - pick up the red block near the front of the table and put it on the plate
+      - take the red block at the front edge of the table and set it on the plate
+      - the red cube closest to the front of the table goes onto the plate
     scene: front_of_table
     goal:
       - On(red_block_a, plate)
   - name: behind_bowl
     instruction: pick up the red block behind the bowl and place it on the plate
+    paraphrases:
+      - pick up the red block that is behind the bowl and put it on the plate
+      - take the red block sitting behind the bowl and set it down on the plate
+      - move the red cube located behind the bowl onto the plate
     scene: behind_bowl
     goal:
       - On(red_block_a, plate)
   - name: beside_cylinder
     instruction: pick up the red block beside the green cylinder and place it on the plate
+    paraphrases:
+      - pick up the red block next to the green cylinder and put it on the plate
+      - take the red block that sits beside the green cylinder and set it on the plate
+      - the red cube by the green cylinder goes onto the plate
     scene: beside_cylinder
     goal:
       - On(red_block_a, plate)
   - name: right_edge
     instruction: pick up the red block at the right edge of the table and place it on the plate
+    paraphrases:
+      - pick up the red block on the right edge of the table and put it on the plate
+      - take the red block at the table's right edge and set it down on the plate
+      - move the red cube at the far right edge of the table onto the plate
     scene: right_edge
     goal:
       - On(red_block_a, plate)
   - name: back_of_table
     instruction: pick up the red block at the back of the table and place it on the plate
+    paraphrases:
+      - pick up the red block near the back of the table and put it on the plate
+      - take the red block at the back of the table and set it on the plate
+      - the red cube farthest back on the table goes onto the plate
     scene: back_of_table
     goal:
       - On(red_block_a, plate)
   - name: right_of_plate
     instruction: pick up the red block to the right of the plate and place it on the plate
+    paraphrases:
+      - pick up the red block on the right of the plate and put it on the plate
+      - take the red block just to the right of the plate and set it on the plate
+      - move the red cube sitting right of the plate onto the plate
     scene: right_of_plate
     goal:
       - On(red_block_a, plate)

@@ -60,6 +60,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--device", default=None, help="passed to the checkpoint loader (e.g. cpu | cuda)")
     p.add_argument("--policy-option", type=parse_option, action="append", default=[], metavar="KEY=VALUE",
                    help="more loader options, repeatable (e.g. n_action_steps=5); values are parsed as YAML")
+    p.add_argument("--perturb", default="",
+                   help="perturbation factors, comma-separated, or 'all' (eval/perturbations/*.yaml): each one "
+                        "re-runs the clean episodes and adds a row beside the clean one")
+    p.add_argument("--level", type=int, default=2, help="level of the --perturb factors, 1..3")
     p.add_argument("--out", required=True, help="output folder for results.json, results.md, success.png, videos/")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
@@ -83,7 +87,7 @@ def _main(argv: list[str]) -> int:
         policy=args.policy, out=args.out, suite=args.suite, tasks=args.tasks, episodes=args.episodes,
         first_init_state=args.first_init_state,
         seed=args.seed, workers=args.workers, video=args.video, image_size=args.image_size,
-        policy_options=options, render=args.render,
+        policy_options=options, render=args.render, perturb=args.perturb, level=args.level,
     )
     evaluate(config, progress=not args.quiet)
     print(f"reports written to {args.out}")

@@ -14,6 +14,7 @@ from rynn.eval.episode import EpisodeSpec
 from rynn.eval.harness import EnvFactory, SimEnvFactory, run_episodes
 from rynn.eval.policies import BUILTIN_POLICIES, PolicyFactory, resolve_policy
 from rynn.eval.report import VIDEOS_DIR, markdown_table, summarize, write_reports
+from rynn.eval.robustness import robustness_summary
 
 ALL_SUITES = "all"
 
@@ -34,9 +35,18 @@ class EvalConfig:
     image_size: int | None = None  # None: the size a checkpoint was trained on, else DEFAULT_IMAGE_SIZE
     policy_options: dict[str, Any] = field(default_factory=dict)
     render: bool | None = None  # None: render only when needed (videos, or a policy that is not a built-in)
+    perturb: tuple[str, ...] = ()  # perturbation factors (rynn.sim.perturb), each run beside the clean episodes
+    level: int = 2  # their level, 1-3
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
+        if self.perturb:
+            from rynn.sim.perturb import Perturbation, parse_factors
+
+            self.perturb = parse_factors(self.perturb)
+            if self.level == 0:
+                raise ValueError("expected --level 1..3 with --perturb (level 0 is the clean run, always made)")
+            Perturbation(self.perturb, self.level)  # a bad level raises here, before any episode runs
         for name in ("episodes", "workers"):
             if getattr(self, name) < 1:
                 raise ValueError(f"expected {name} >= 1, got {getattr(self, name)}")
@@ -158,9 +168,28 @@ def evaluate(
     object_state = wants_object_state(getattr(policy_factory, "state_dim", None), plan, config.policy)
     env_factory = env_factory or SimEnvFactory(config.image_size, render=config.needs_images,
                                                object_state=object_state)
+    if config.perturb and not isinstance(env_factory, SimEnvFactory):
+        raise ValueError(f"--perturb needs the suite's envs (a SimEnvFactory), got {type(env_factory).__name__}")
     specs = plan_episodes(plan, config.episodes, config.video, config.out, config.first_init_state)
     results = run_episodes(specs, policy_factory, env_factory, config.seed, config.workers, progress)
     summary = summarize(results, task_names(plan))
-    write_reports(config.out, results, summary, config.to_json())
+    perturbed = run_perturbed(config, specs, policy_factory, env_factory, progress)
+    if perturbed:
+        summary["robustness"] = robustness_summary(results, perturbed, config.level)
+    write_reports(config.out, results, summary, config.to_json(), perturbed)
     print(markdown_table(summary), end="")
     return summary
+
+
+def run_perturbed(config: EvalConfig, specs: Sequence[EpisodeSpec], policy_factory: PolicyFactory,
+                  env_factory: SimEnvFactory, progress: bool) -> dict[str, list]:
+    """{factor: results} of the clean run's episodes (same seeds, same init states) under each factor alone;
+    only the clean run is filmed."""
+    from rynn.sim.perturb import Perturbation
+
+    specs = [dataclasses.replace(s, video_path=None) for s in specs]
+    perturbed = {}
+    for factor in config.perturb:
+        factory = dataclasses.replace(env_factory, perturbation=Perturbation((factor,), config.level, config.seed))
+        perturbed[factor] = run_episodes(specs, policy_factory, factory, config.seed, config.workers, progress)
+    return perturbed

@@ -23,6 +23,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import gymnasium as gym
 from tqdm.auto import tqdm
@@ -30,6 +31,9 @@ from tqdm.auto import tqdm
 from rynn.eval.episode import EpisodeResult, EpisodeSpec, episode_seed, exception_reason, run_episode
 from rynn.eval.policies import Policy, PolicyFactory
 from rynn.constants import DEFAULT_IMAGE_SIZE
+
+if TYPE_CHECKING:
+    from rynn.sim.perturb import Perturbation
 
 log = logging.getLogger(__name__)
 
@@ -44,12 +48,15 @@ class SimEnvFactory:
     image_size: int = DEFAULT_IMAGE_SIZE
     render: bool = True
     object_state: bool = False  # the diagnostic state with every object's position (rynn.sim.env.RynnEnv)
+    perturbation: Perturbation | None = None  # applied at every reset (rynn.sim.perturb); a frozen dataclass pickles
 
     def __call__(self, suite: str, task: int) -> gym.Env:
         from rynn.sim import make_env  # imported in the worker, after MUJOCO_GL is set
 
-        return make_env(suite, task, image_size=self.image_size, render=self.render,
-                        **({"object_state": True} if self.object_state else {}))
+        extra = {"object_state": True} if self.object_state else {}
+        if self.perturbation is not None:
+            extra["perturbation"] = self.perturbation
+        return make_env(suite, task, image_size=self.image_size, render=self.render, **extra)
 
 
 class EpisodeRunner:

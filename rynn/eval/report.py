@@ -13,6 +13,7 @@ from matplotlib.figure import Figure
 
 from rynn.eval.episode import EpisodeResult
 from rynn.eval.metrics import latency_summary, wilson_interval
+from rynn.eval.robustness import ROBUSTNESS_PNG, plot_robustness, robustness_table
 
 RESULTS_JSON = "results.json"
 RESULTS_MD = "results.md"
@@ -117,6 +118,8 @@ def markdown_table(summary: Mapping[str, Any]) -> str:
     if failing:
         lines += ["", "| suite | task | failures |", "| --- | ---: | --- |"]
         lines += [f"| {s} | {t} | " + "; ".join(f"{n}x {why}" for why, n in f.items()) + " |" for s, t, f in failing]
+    if "robustness" in summary:
+        lines += ["", robustness_table(summary["robustness"]).rstrip("\n")]
     return "\n".join(lines) + "\n"
 
 
@@ -142,11 +145,18 @@ def plot_success(summary: Mapping[str, Any], path: Path) -> Path:
     return path
 
 
-def write_reports(out: Path, results: Sequence[EpisodeResult], summary: Mapping[str, Any], config: Mapping) -> dict:
-    """Write results.json (config, summary, one record per episode), results.md and success.png into `out`."""
+def write_reports(out: Path, results: Sequence[EpisodeResult], summary: Mapping[str, Any], config: Mapping,
+                  perturbed: Mapping[str, Sequence[EpisodeResult]] | None = None) -> dict:
+    """Write results.json (config, summary, one record per episode, and per perturbation factor), results.md and
+    success.png into `out`, and robustness.png when the summary has robustness rows."""
     out.mkdir(parents=True, exist_ok=True)
     payload = {"config": dict(config), "summary": summary, "episodes": [r.record() for r in results]}
+    if perturbed:
+        payload["perturbed_episodes"] = {f: [r.record() for r in rs] for f, rs in perturbed.items()}
     (out / RESULTS_JSON).write_text(json.dumps(payload, indent=2) + "\n")
     (out / RESULTS_MD).write_text(markdown_table(summary))
     plot_success(summary, out / SUCCESS_PNG)
-    return {"json": out / RESULTS_JSON, "markdown": out / RESULTS_MD, "chart": out / SUCCESS_PNG}
+    paths = {"json": out / RESULTS_JSON, "markdown": out / RESULTS_MD, "chart": out / SUCCESS_PNG}
+    if "robustness" in summary:
+        paths["robustness"] = plot_robustness(summary["robustness"], out / ROBUSTNESS_PNG)
+    return paths

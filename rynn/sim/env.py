@@ -11,6 +11,7 @@ import numpy as np
 from rynn.constants import ACTION_DIM, DEFAULT_IMAGE_SIZE, GRIPPER, VIEWS
 from rynn.sim.assets import BURNER_OFF, BURNER_ON, KINDS
 from rynn.sim.init_states import NUM_INIT_STATES, init_state
+from rynn.sim.perturb import Perturbation, Perturber
 from rynn.sim.predicates import goal_reached, turned_on
 from rynn.sim.scene import FINGER_OPEN, FINGER_TIP, MAX_IMAGE_SIZE, N_SUBSTEPS, TABLE_TOP, build_model
 from rynn.sim.spec import load_suite
@@ -61,13 +62,16 @@ class RynnEnv(gym.Env):
 
     `info["is_success"]` is reported on every step; `terminated` is True once the goal holds (reward 1.0 on
     that step, 0.0 otherwise) and `truncated` once the task's max_steps have been taken.
+
+    With `perturbation` (rynn.sim.perturb.Perturbation) every reset applies its factors to the episode, after the
+    init state is placed; without one (None) the env is the clean suite.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
     def __init__(self, suite: str, task: int | str = 0, image_size: int = DEFAULT_IMAGE_SIZE, depth: bool = False,
                  segmentation: bool = False, render: bool = True, render_mode: str | None = None,
-                 object_state: bool = False):
+                 object_state: bool = False, perturbation: Perturbation | None = None):
         if not isinstance(image_size, int) or not 8 <= image_size <= MAX_IMAGE_SIZE:
             raise ValueError(f"image_size must be an int in [8, {MAX_IMAGE_SIZE}], got {image_size!r}")
         if render_mode not in (None, "rgb_array"):
@@ -91,6 +95,10 @@ class RynnEnv(gym.Env):
         self.observation_space = self._make_obs_space()
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)
         self.init_index, self.steps = 0, 0
+        if perturbation is not None and not isinstance(perturbation, Perturbation):
+            raise ValueError(f"perturbation must be a rynn.sim.perturb.Perturbation or None, got {perturbation!r}")
+        self.perturbation = perturbation
+        self._perturber = None if perturbation is None else Perturber(perturbation, self)
 
     # --- spaces ------------------------------------------------------------------------------------------
     def _make_obs_space(self) -> gym.spaces.Dict:
@@ -129,6 +137,8 @@ class RynnEnv(gym.Env):
             raise ValueError(f"options['init_state'] must be an int in [0, {NUM_INIT_STATES}), got {index!r}")
         self.init_index, self.steps = int(index), 0
         self.world.apply(init_state(self.task_spec, self.init_index))
+        if self._perturber is not None:
+            self.instruction = self._perturber.reset(self.init_index)
         self.data.ctrl[:] = FINGER_OPEN
         self.data.qpos[self.world.finger_qpos] = FINGER_OPEN
         mujoco.mj_step(self.model, self.data, nstep=SETTLE_STEPS)
@@ -194,6 +204,8 @@ class RynnEnv(gym.Env):
         if self.render_images:
             for v in VIEWS:
                 obs[v] = self._render_view(v)
+                if self._perturber is not None:
+                    obs[v] = self._perturber.image(obs[v])
                 if self.depth:
                     obs[f"{v}_depth"] = self._render_view(v, "depth")
                 if self.segmentation:

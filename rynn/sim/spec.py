@@ -70,6 +70,7 @@ class TaskSpec:
     max_steps: int
     entities: tuple[EntitySpec, ...]
     goal: tuple[Predicate, ...]
+    paraphrases: tuple[str, ...] = ()  # same meaning, other words: the `language` perturbation (rynn.sim.perturb)
 
     def entity(self, name: str) -> EntitySpec:
         """The entity called `name`; SuiteError naming the valid ones otherwise."""
@@ -194,7 +195,7 @@ def _floats(raw: Any, n: int, where: str, what: str) -> tuple[float, ...]:
 
 
 def _parse_task(raw: Any, index: int, suite: str, max_steps: int, scenes: dict, where: str) -> TaskSpec:
-    _expect_keys(raw, {"name", "instruction", "scene", "goal"}, where, frozenset({"max_steps"}))
+    _expect_keys(raw, {"name", "instruction", "scene", "goal"}, where, frozenset({"max_steps", "paraphrases"}))
     if raw["scene"] not in scenes:
         raise SuiteError(f"{where}: unknown scene {raw['scene']!r}; valid scenes: {sorted(scenes)}")
     entities = scenes[raw["scene"]]
@@ -202,8 +203,15 @@ def _parse_task(raw: Any, index: int, suite: str, max_steps: int, scenes: dict, 
     goal = tuple(_parse_predicate(p, by_name, f"{where}: goal {p!r}") for p in raw["goal"])
     if not goal:
         raise SuiteError(f"{where}: goal must list at least one predicate")
+    paraphrases = raw.get("paraphrases", [])
+    if not isinstance(paraphrases, list) or not all(isinstance(p, str) and p.strip() for p in paraphrases):
+        raise SuiteError(f"{where}: paraphrases must be a list of non-empty strings, got {paraphrases!r}")
+    if raw["instruction"] in paraphrases or len(set(paraphrases)) != len(paraphrases):
+        raise SuiteError(f"{where}: paraphrases must differ from the instruction and from each other, "
+                         f"got {paraphrases}")
     return TaskSpec(suite=suite, index=index, name=str(raw["name"]), instruction=str(raw["instruction"]),
-                    max_steps=int(raw.get("max_steps", max_steps)), entities=entities, goal=goal)
+                    max_steps=int(raw.get("max_steps", max_steps)), entities=entities, goal=goal,
+                    paraphrases=tuple(paraphrases))
 
 
 def _parse_predicate(raw: Any, entities: dict[str, EntitySpec], where: str) -> Predicate:
