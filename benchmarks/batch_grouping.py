@@ -18,7 +18,9 @@ import time
 
 import torch
 
-from rynn.train import StepBatches, _loader, dataset_kinds, load_recipe, setup, train_step
+from rynn.training.data import StepBatches, dataset_kinds, make_loader
+from rynn.training.loop import setup, train_step
+from rynn.training.recipe import load_recipe
 
 SMALL = ["model.history=1", "data.wm_ratio=0.2", "model.backbone.hidden_size=128",
          "model.backbone.intermediate_size=344"]
@@ -43,8 +45,8 @@ def main() -> None:
         run = setup(recipe)
         n, b = len(run.data.train), recipe.train.batch_size
         streams = {
-            "mixed": iter(_loader(run.data.train, StepBatches(n, b, 0, 0, 0, 1), run.data, 0)),
-            "grouped": iter(_loader(run.data.train, StepBatches(n, b, 0, 0, 0, 1, kinds=dataset_kinds(run.data.train)),
+            "mixed": iter(make_loader(run.data.train, StepBatches(n, b, 0, 0, 0, 1), run.data, 0)),
+            "grouped": iter(make_loader(run.data.train, StepBatches(n, b, 0, 0, 0, 1, kinds=dataset_kinds(run.data.train)),
                                     run.data, 0)),
         }
         times: dict[str, list[float]] = {name: [] for name in streams}

@@ -23,7 +23,8 @@ from accelerate import Accelerator
 
 from rynn.constants import IGNORE_INDEX, KIND_VLA, KIND_WM, SEG_ACTION, SEG_PROMPT, SEG_TARGET
 from rynn.model.rynn_model import RynnModel
-from rynn.train import build_optimizer, load_recipe
+from rynn.training.loop import build_optimizer
+from rynn.training.recipe import load_recipe
 
 # Vocabulary of the tiny tokenizer set: 12 specials + 512 text + 512 image + 256 state + 256 action bins.
 DEFAULT_VOCAB = 12 + 512 + 512 + 256 + 256

@@ -17,7 +17,7 @@ from pathlib import Path
 import torch
 
 from rynn.data.samples import SampleConfig
-from rynn.model.checkpoints import TRAIN_CONFIG_FILE
+from rynn.runs import TRAIN_CONFIG_FILE
 from rynn.model.config import LayoutConfig, RynnConfig
 from rynn.model.pretrained import CONFIG_FILE, ModelFolderError, load_pretrained
 from rynn.model.rynn_model import RynnModel

@@ -11,7 +11,7 @@ import pytest
 
 from rynn.eval.checkpoint_policy import CheckpointPolicyFactory, checkpoint_loader
 from rynn.eval.policies import resolve_policy
-from rynn.model.checkpoints import CHECKPOINTS_DIR, LAST
+from rynn.runs import CHECKPOINTS_DIR, LAST
 from rynn.policy import RynnPolicy
 
 from fixtures.rynn_checkpoint import TINY_SPEC, one_torch_thread, tiny_checkpoint  # noqa: F401

@@ -16,11 +16,11 @@ LAYERS = [
     {"rynn.tokenizers"},
     {"rynn.data"},
     {"rynn.model"},
-    {"rynn.decoding", "rynn.loading"},
-    {"rynn.policy", "rynn.world_model"},
+    {"rynn.decoding", "rynn.loading", "rynn.runs"},
+    {"rynn.policy", "rynn.world_model", "rynn.refine"},
     {"rynn.eval"},
     {"rynn.imagination", "rynn.integrations"},
-    {"rynn.train", "rynn.pipeline"},
+    {"rynn.train", "rynn.training", "rynn.pipeline"},
     {"rynn.cli"},
     {"rynn.testing"},  # helpers for tests and benchmarks: may use anything
 ]

@@ -6,7 +6,7 @@ import json
 import pytest
 
 from rynn.loading import load_for_inference
-from rynn.model.checkpoints import TRAIN_CONFIG_FILE
+from rynn.runs import TRAIN_CONFIG_FILE
 from rynn.model.pretrained import ModelFolderError
 from rynn.testing import TinySpec, build_tiny_checkpoint, fake_observation, tiny_config, tiny_tokenizers
 

@@ -14,13 +14,15 @@ import torch
 
 from rynn.config import ConfigError, apply_overrides, from_dict, load_yaml
 from rynn.data.lerobot_io import DatasetFeatureError
-from rynn.model import checkpoints as ckpt
 from rynn.model.pretrained import CheckpointMismatchError, load_pretrained
 from rynn.model.rynn_model import RynnModel
 from rynn.tokenizers import TokenizerSet
-import rynn.train as rt
+import rynn.training.loop as rt
 from fixtures.train_run import data_dir, recipe_dict, run  # noqa: F401 - data_dir is a fixture
-from rynn.train import NonFiniteLossError, Recipe, StepBatches, load_recipe
+from rynn.runs import latest
+from rynn.training.data import StepBatches
+from rynn.training.loop import NonFiniteLossError
+from rynn.training.recipe import Recipe, load_recipe
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -29,7 +31,7 @@ def test_interrupted_run_resumes_to_the_same_losses(data_dir, tmp_path):
     full = run(data_dir, tmp_path, "full")
     with pytest.raises(KeyboardInterrupt):
         run(data_dir, tmp_path, "cut", stop_at=1)  # Ctrl-C after step 1: saves step 1 before exiting
-    assert ckpt.latest(tmp_path / "cut").name == "step_000001"
+    assert latest(tmp_path / "cut").name == "step_000001"
     resumed = run(data_dir, tmp_path, "cut")
     assert sorted(resumed) == [2, 3, 4]
     for step in (2, 3, 4):
@@ -82,7 +84,7 @@ def test_nonfinite_loss_stops_and_keeps_the_last_good_checkpoint(data_dir, tmp_p
     with pytest.raises(NonFiniteLossError, match=r"step 3 .*loss/action_ce="):
         run(data_dir, tmp_path, "nan", eval_every=100)
     root = tmp_path / "nan" / "checkpoints"
-    assert ckpt.latest(tmp_path / "nan").name == "step_000002"
+    assert latest(tmp_path / "nan").name == "step_000002"
     assert not (root / "step_000003").exists()
     model, _ = load_pretrained(root / "last")
     assert all(torch.isfinite(p).all() for p in model.parameters())
@@ -132,7 +134,7 @@ def test_accelerate_launch_runs_two_steps(data_dir, tmp_path):
     env = dict(os.environ, HF_HUB_OFFLINE="1", OMP_NUM_THREADS="1")
     out = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
-    assert ckpt.latest(tmp_path / "launch").name == "step_000002"
+    assert latest(tmp_path / "launch").name == "step_000002"
     saved = load_yaml(tmp_path / "launch" / "checkpoints" / "last" / "train_config.json")
     assert saved["train"]["grad_accum"] == 1  # the command-line override reached the saved config
     model, _ = load_pretrained(tmp_path / "launch" / "checkpoints" / "last")
@@ -159,7 +161,7 @@ def test_sigterm_saves_the_current_step_and_exits(data_dir, tmp_path):
     time.sleep(6)  # past the step-0 evaluation, into the training steps
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(timeout=120) == 130
-    last = ckpt.latest(tmp_path / "term")
+    last = latest(tmp_path / "term")
     assert last is not None and 0 < int(last.name.removeprefix("step_")) < 100000
 
 

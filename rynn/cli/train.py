@@ -20,7 +20,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str]) -> int:
-    from rynn.train import NonFiniteLossError, load_recipe, train
+    from rynn.training.loop import NonFiniteLossError, train
+    from rynn.training.recipe import load_recipe
 
     p = argparse.ArgumentParser(prog="rynn-train", description="Train a rynn recipe (see docs/TRAINING.md).")
     p.add_argument("recipe", help="recipe YAML, e.g. recipes/tiny-cpu.yaml")

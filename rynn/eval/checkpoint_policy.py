@@ -19,7 +19,7 @@ from typing import Any
 import gymnasium as gym
 
 from rynn.constants import STATE_DIM
-from rynn.model import checkpoints
+from rynn.runs import latest as latest_checkpoint
 from rynn.model.pretrained import CONFIG_FILE, WEIGHTS_FILE, check_model_folder
 
 LOADER_KEYS = ("device", "threads")  # options of the loader itself; the rest are PolicyConfig fields
@@ -93,7 +93,7 @@ def checkpoint_loader(path: Path, options: Mapping[str, Any]) -> CheckpointPolic
     """A factory for a model folder or a run folder with checkpoints; None for anything else."""
     path = Path(path)
     if not is_model_folder(path):
-        latest = checkpoints.latest(path)
+        latest = latest_checkpoint(path)
         if latest is None or not is_model_folder(latest):
             return None
         path = latest

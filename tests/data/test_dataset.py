@@ -46,7 +46,7 @@ def test_mixed_dataset_is_deterministic_and_mixes_at_the_ratio(synthetic_source,
 def test_every_training_frame_is_a_vla_sample_each_epoch(synthetic_source, token_cache, builder):
     """The old split fixed each frame's kind once per run, so at wm_ratio 0.5 half the frames never taught the
     policy. Over two epochs of the training sampler every frame must be a VLA sample at least once."""
-    from rynn.train import StepBatches
+    from rynn.training.data import StepBatches
 
     ds = MixedDataset(synthetic_source, token_cache, builder, wm_ratio=0.5, seed=0)
     sampler = StepBatches(len(ds), batch_size=4, seed=0, start=0, rank=0, world=1)

@@ -10,11 +10,12 @@ from pathlib import Path
 import pytest
 from fixtures.train_run import data_dir, recipe_dict, run  # noqa: F401 - data_dir is a fixture
 
-import rynn.train as rt
+import rynn.training.loop as rt
 from rynn.config import from_dict
-from rynn.model import checkpoints as ckpt
+from rynn.runs import latest
+from rynn.training import checkpoints as ckpt
 from rynn.model.pretrained import CheckpointMismatchError
-from rynn.train import Recipe
+from rynn.training.recipe import Recipe
 
 
 class _Payload:
@@ -33,14 +34,14 @@ def _plant(path: Path, marker: Path) -> None:
 
 def test_the_scheduler_is_saved_as_json_and_nothing_is_registered(data_dir, tmp_path):
     run(data_dir, tmp_path, "json", steps=2, save_every=2)
-    state = ckpt.latest(tmp_path / "json") / ckpt.STATE_DIR
+    state = latest(tmp_path / "json") / ckpt.STATE_DIR
     assert (state / ckpt.SCHEDULER_FILE).is_file()
     assert not list(state.glob("custom_checkpoint_*.pkl"))
 
 
 def test_a_planted_custom_pickle_is_refused_and_never_run(data_dir, tmp_path):
     run(data_dir, tmp_path, "planted", steps=2, save_every=2)
-    state = ckpt.latest(tmp_path / "planted") / ckpt.STATE_DIR
+    state = latest(tmp_path / "planted") / ckpt.STATE_DIR
     marker = tmp_path / "ran.txt"
     _plant(state / "custom_checkpoint_0.pkl", marker)
     with pytest.raises(CheckpointMismatchError, match="pickled state"):
@@ -50,7 +51,7 @@ def test_a_planted_custom_pickle_is_refused_and_never_run(data_dir, tmp_path):
 
 def test_planted_optimizer_and_rng_pickles_do_not_run(data_dir, tmp_path):
     run(data_dir, tmp_path, "rng", steps=2, save_every=2)
-    state = ckpt.latest(tmp_path / "rng") / ckpt.STATE_DIR
+    state = latest(tmp_path / "rng") / ckpt.STATE_DIR
     marker = tmp_path / "ran.txt"
     _plant(state / "random_states_0.pkl", marker)  # accelerate loads it with weights_only=True
     try:
@@ -60,7 +61,7 @@ def test_planted_optimizer_and_rng_pickles_do_not_run(data_dir, tmp_path):
     assert not marker.exists()
     shutil.rmtree(tmp_path / "rng")
     run(data_dir, tmp_path, "rng", steps=2, save_every=2)
-    state = ckpt.latest(tmp_path / "rng") / ckpt.STATE_DIR
+    state = latest(tmp_path / "rng") / ckpt.STATE_DIR
     _plant(state / "optimizer.bin", marker)
     with pytest.raises(Exception):  # noqa: B017 - torch's weights_only UnpicklingError
         rt.train(from_dict(Recipe, recipe_dict(data_dir, tmp_path, "rng", steps=3)))
@@ -71,7 +72,7 @@ def test_a_folder_without_scheduler_json_rebuilds_the_schedule_from_the_step(dat
     full = run(data_dir, tmp_path, "full")
     with pytest.raises(KeyboardInterrupt):
         run(data_dir, tmp_path, "cut", stop_at=2)
-    (ckpt.latest(tmp_path / "cut") / ckpt.STATE_DIR / ckpt.SCHEDULER_FILE).unlink()
+    (latest(tmp_path / "cut") / ckpt.STATE_DIR / ckpt.SCHEDULER_FILE).unlink()
     resumed = run(data_dir, tmp_path, "cut")
     for step in (3, 4):
         assert resumed[step]["train/lr"] == pytest.approx(full[step]["train/lr"], rel=1e-9)

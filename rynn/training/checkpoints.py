@@ -29,41 +29,12 @@ from accelerate import Accelerator
 from rynn.config import save_json
 from rynn.model.config import RynnConfig
 from rynn.model.pretrained import CONFIG_FILE, CheckpointMismatchError
+from rynn.runs import LAST, TRAIN_CONFIG_FILE, checkpoints_dir, list_checkpoints, step_dir_name
 
-CHECKPOINTS_DIR = "checkpoints"
-LAST = "last"
 STATE_DIR = "training_state"
 PROGRESS_FILE = "progress.json"
 SCHEDULER_FILE = "scheduler.json"
 _PICKLED_STATE_RE = re.compile(r"^custom_checkpoint_\d+\.pkl$")  # what accelerate's register_for_checkpointing writes
-TRAIN_CONFIG_FILE = "train_config.json"
-_STEP_RE = re.compile(r"^step_(\d+)$")
-
-
-def step_dir_name(step: int) -> str:
-    return f"step_{step:06d}"
-
-
-def checkpoints_dir(run_dir: str | Path) -> Path:
-    return Path(run_dir) / CHECKPOINTS_DIR
-
-
-def list_checkpoints(run_dir: str | Path) -> list[Path]:
-    """Complete checkpoints of a run, oldest first."""
-    root = checkpoints_dir(run_dir)
-    if not root.is_dir():
-        return []
-    found = [(int(m.group(1)), p) for p in root.iterdir() if (m := _STEP_RE.match(p.name)) and p.is_dir()]
-    return [p for _, p in sorted(found)]
-
-
-def latest(run_dir: str | Path) -> Path | None:
-    """The checkpoint `last` points to (or the newest step folder if the link is missing); None if none."""
-    link = checkpoints_dir(run_dir) / LAST
-    if link.is_dir():
-        return link.resolve()
-    found = list_checkpoints(run_dir)
-    return found[-1] if found else None
 
 
 def save(
