@@ -1,4 +1,5 @@
-"""`rynn-eval`: roll a policy (expert, random, noop or a checkpoint folder) out on the suite and report success."""
+"""`rynn-eval`: roll a policy (expert, noisy-expert, random, noop or a checkpoint folder), optionally refined by a
+GeoRefiner folder (--refiner), out on the suite and report success."""
 
 from __future__ import annotations
 
@@ -42,7 +43,7 @@ def parse_option(text: str) -> tuple[str, Any]:
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface of rynn-eval."""
     p = argparse.ArgumentParser(prog="rynn-eval", description=__doc__)
-    p.add_argument("--policy", required=True, help="expert | random | noop | a checkpoint folder")
+    p.add_argument("--policy", required=True, help="expert | noisy-expert | random | noop | a checkpoint folder")
     p.add_argument("--suite", default="spatial", help="spatial | object | goal | long | all")
     p.add_argument("--tasks", type=parse_tasks, default=None, help="comma-separated task ids (default: all)")
     p.add_argument("--episodes", type=int, default=50,
@@ -64,6 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="perturbation factors, comma-separated, or 'all' (eval/perturbations/*.yaml): each one "
                         "re-runs the clean episodes and adds a row beside the clean one")
     p.add_argument("--level", type=int, default=2, help="level of the --perturb factors, 1..3")
+    p.add_argument("--refiner", default=None,
+                   help="a GeoRefiner folder (rynn.refine) that refines the policy's actions")
     p.add_argument("--out", required=True, help="output folder for results.json, results.md, success.png, videos/")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
@@ -88,6 +91,7 @@ def _main(argv: list[str]) -> int:
         first_init_state=args.first_init_state,
         seed=args.seed, workers=args.workers, video=args.video, image_size=args.image_size,
         policy_options=options, render=args.render, perturb=args.perturb, level=args.level,
+        refiner=args.refiner,
     )
     evaluate(config, progress=not args.quiet)
     print(f"reports written to {args.out}")

@@ -19,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 from rynn.constants import ACTION_DIM, TASK, VIEWS
-from rynn.eval.policies import CHUNK_COUNTER_ATTR, SEED_METHOD, Policy
+from rynn.eval.policies import CHUNK_COUNTER_ATTR, LATENCY_PARTS_ATTR, SEED_METHOD, Policy
 from rynn.eval.video import write_video
 
 # Failure reasons other than exceptions.
@@ -58,6 +58,8 @@ class EpisodeResult:
     # a float object per call grew it by 11 KB an episode (the 2000-episode soak, docs/EVAL.md)
     action_latencies_s: np.ndarray = field(default_factory=lambda: np.zeros(0, LATENCY_DTYPE), repr=False)
     chunk_latencies_s: np.ndarray = field(default_factory=lambda: np.zeros(0, LATENCY_DTYPE), repr=False)
+    # the policy's named parts per chunk (LATENCY_PARTS_ATTR), e.g. {"base": ..., "refiner": ...}
+    latency_parts_s: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
     def record(self) -> dict[str, Any]:
         """The JSON record of this episode (timings summarised, not listed)."""
@@ -210,4 +212,11 @@ def run_episode(env: gym.Env, policy: Policy, spec: EpisodeSpec, seed: int) -> E
         wall_time_s=time.perf_counter() - start,
         action_latencies_s=np.asarray(rollout.action_latencies, LATENCY_DTYPE),
         chunk_latencies_s=np.asarray(rollout.chunk_latencies, LATENCY_DTYPE),
+        latency_parts_s=latency_parts(policy),
     )
+
+
+def latency_parts(policy: Policy) -> dict[str, np.ndarray]:
+    """The policy's per-chunk timings of its named parts this episode (LATENCY_PARTS_ATTR), if it keeps any."""
+    parts = getattr(policy, LATENCY_PARTS_ATTR, None) or {}
+    return {str(name): np.asarray(seconds, LATENCY_DTYPE) for name, seconds in parts.items()}

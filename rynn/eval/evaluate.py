@@ -37,6 +37,7 @@ class EvalConfig:
     render: bool | None = None  # None: render only when needed (videos, or a policy that is not a built-in)
     perturb: tuple[str, ...] = ()  # perturbation factors (rynn.sim.perturb), each run beside the clean episodes
     level: int = 2  # their level, 1-3
+    refiner: str | None = None  # a GeoRefiner folder (rynn.refine) refining the policy's actions
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
@@ -60,19 +61,34 @@ class EvalConfig:
             raise ValueError(f"expected first_init_state >= 0, got {self.first_init_state}")
         if self.tasks is not None:
             self.tasks = tuple(int(t) for t in self.tasks)
+        if self.refiner is not None and not Path(self.refiner).is_dir():
+            raise ValueError(f"--refiner must be a refiner folder (config.json + model.safetensors), "
+                             f"got {self.refiner!r}")
 
     @property
     def needs_images(self) -> bool:
-        """Whether the cameras must be rendered: for videos, for learned policies, or when asked to."""
+        """Whether the cameras must be rendered: for videos, for learned policies or a refiner, or when asked to."""
         if self.render is not None:
             return self.render
-        return self.video > 0 or self.policy not in BUILTIN_POLICIES
+        return self.video > 0 or self.policy not in BUILTIN_POLICIES or self.refiner is not None
 
     def to_json(self) -> dict[str, Any]:
         """The config as JSON-ready values (stored in results.json)."""
         data = dataclasses.asdict(self)
         data["out"] = str(self.out)
         return data
+
+
+def with_refiner(factory: PolicyFactory, config: EvalConfig) -> PolicyFactory:
+    """`factory` wrapped by the refiner of `config.refiner` (a picklable RefinedPolicyFactory), else unchanged."""
+    if config.refiner is None:
+        return factory
+    if config.render is False:
+        raise ValueError("the refiner reads the camera views: got render=False with --refiner")
+    from rynn.refine.policy import refined_factory
+
+    device = config.policy_options.get("device") or "cpu"
+    return refined_factory(factory, config.refiner, str(device))
 
 
 def resolve_suites(suite: str, tasks: Sequence[int] | None) -> dict[str, list[int]]:
@@ -163,7 +179,7 @@ def evaluate(
     """Run the evaluation described by `config`, write its reports, print the table; return the summary."""
     check_episodes(config.episodes, config.first_init_state)
     plan = resolve_suites(config.suite, config.tasks)
-    policy_factory = policy_factory or resolve_policy(config.policy, config.policy_options)
+    policy_factory = with_refiner(policy_factory or resolve_policy(config.policy, config.policy_options), config)
     config.image_size = render_size(config.image_size, getattr(policy_factory, "image_size", None), config.policy)
     object_state = wants_object_state(getattr(policy_factory, "state_dim", None), plan, config.policy)
     env_factory = env_factory or SimEnvFactory(config.image_size, render=config.needs_images,

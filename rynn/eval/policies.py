@@ -7,7 +7,9 @@ env's obs dict plus `"task"` (the instruction). Two optional hooks refine what t
   init state), so stochastic policies replay bit for bit whatever worker runs the episode;
 - `num_chunks_predicted: int` (`CHUNK_COUNTER_ATTR`): a counter the policy increments each time it computes a new
   action chunk. The harness reads it around every `select_action` call; calls that moved it are timed as
-  "per chunk" latency, all calls as "per action" latency.
+  "per chunk" latency, all calls as "per action" latency;
+- `latency_parts_s: dict[str, list[float]]` (`LATENCY_PARTS_ATTR`): seconds per chunk of named parts of the policy
+  (a refined policy: "base" and "refiner"), emptied by `reset()`; the report lists each beside "per chunk".
 
 Worker processes are spawned, so the harness takes a picklable *policy factory* `factory(env) -> policy` rather
 than a policy. Checkpoint folders are turned into factories by loaders: the built-in ones (`BUILTIN_LOADERS`,
@@ -29,7 +31,8 @@ from rynn.constants import ACTION_DIM, GRIPPER, GRIPPER_OPEN
 
 CHUNK_COUNTER_ATTR = "num_chunks_predicted"
 SEED_METHOD = "seed"
-BUILTIN_POLICIES = ("expert", "random", "noop")
+LATENCY_PARTS_ATTR = "latency_parts_s"
+BUILTIN_POLICIES = ("expert", "random", "noop", "noisy-expert")
 # The built-in checkpoint loaders, "module:function", imported when `--policy` first names a folder. LeRobot's comes
 # first: a LeRobot policy folder also holds config.json and model.safetensors, which the rynn loader would take
 # for its own.
@@ -85,7 +88,8 @@ class NoopPolicy:
 
 
 class BuiltinPolicyFactory:
-    """Picklable factory of the built-in policies `expert`, `random` and `noop`."""
+    """Picklable factory of the built-in policies `expert`, `noisy-expert` (the expert with the seeded action errors
+    of rynn.refine.errors, documented in rynn.refine.noisy_expert), `random` and `noop`."""
 
     def __init__(self, name: str) -> None:
         if name not in BUILTIN_POLICIES:
@@ -97,6 +101,11 @@ class BuiltinPolicyFactory:
             from rynn.sim.experts import make_expert  # the simulator is only needed for the expert
 
             return make_expert(env)
+        if self.name == "noisy-expert":
+            from rynn.refine.noisy_expert import NoisyExpert
+            from rynn.sim.experts import make_expert
+
+            return NoisyExpert(make_expert(env))
         if self.name == "random":
             return RandomPolicy()
         return NoopPolicy()

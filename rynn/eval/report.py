@@ -44,9 +44,13 @@ def latency_report(results: Sequence[EpisodeResult]) -> dict[str, Any]:
     chunks = np.concatenate([np.zeros(0), *(r.chunk_latencies_s for r in results)])
     policy_time = float(actions.sum())
     wall = float(sum(r.wall_time_s for r in results))
+    names = sorted({name for r in results for name in r.latency_parts_s})
+    parts = {name: latency_summary(np.concatenate([np.zeros(0), *(r.latency_parts_s.get(name, np.zeros(0))
+                                                                   for r in results)])) for name in names}
     return {
         "per_action": latency_summary(actions),
         "per_chunk": latency_summary(chunks),
+        "per_chunk_parts": parts,
         "actions_per_s": len(actions) / policy_time if policy_time > 0 else None,
         "policy_time_s": policy_time,
         "wall_time_s": wall,
@@ -110,6 +114,7 @@ def markdown_table(summary: Mapping[str, Any]) -> str:
         "| --- | ---: | ---: | ---: |",
         _latency_row("per action", lat["per_action"]),
         _latency_row("per chunk", lat["per_chunk"]),
+        *(_latency_row(f"per chunk: {name}", stats) for name, stats in lat.get("per_chunk_parts", {}).items()),
         "",
         f"actions/s (policy time only): {aps}",
     ]

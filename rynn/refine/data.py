@@ -1,0 +1,163 @@
+"""Refiner training data from the sim: expert episodes with depth and segmentation renders, cached as one .npz.
+
+Per step: both views (uint8), their depth (float16, metres) and segmentation (uint8 entity ids, rynn.sim.env), the
+state and the expert's action. Per episode: the instruction and the ids of the entities it names, which are the
+goal predicates' arguments in goal order (rynn.sim.spec.TaskSpec.goal): the stage-1 region targets.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from rynn.config import to_dict
+from rynn.constants import VIEWS
+from rynn.refine.config import RefinerConfig
+from rynn.refine.errors import ActionErrorConfig, ActionErrors, perturb_window
+
+log = logging.getLogger(__name__)
+NO_REGION = -1  # region-id padding: a query with no named entity behind it gets no region loss
+
+
+@dataclass
+class RefinerDataConfig:
+    """Which expert episodes to record: `episodes` init states per task from `first_init_state`."""
+
+    suite: str = "spatial"
+    tasks: tuple[int, ...] | None = None  # None: every task of the suite
+    episodes: int = 2
+    first_init_state: int = 0
+    image_size: int = 64
+    max_steps: int | None = None  # cut every episode after this many steps (tests); None: until it ends
+    errors: ActionErrorConfig = field(default_factory=ActionErrorConfig)
+
+    def __post_init__(self) -> None:
+        if self.episodes < 1:
+            raise ValueError(f"data.episodes must be >= 1, got {self.episodes}")
+        if self.max_steps is not None and self.max_steps < 1:
+            raise ValueError(f"data.max_steps must be >= 1 or null, got {self.max_steps}")
+        if self.tasks is not None:
+            self.tasks = tuple(int(t) for t in self.tasks)
+
+    def key(self) -> str:
+        """A short hash of everything that changes the recorded episodes (the errors do not)."""
+        data = {k: v for k, v in to_dict(self).items() if k != "errors"}
+        return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def _record_episode(env, init_state: int, max_steps: int | None, region_queries: int) -> dict[str, np.ndarray]:
+    from rynn.sim.experts import make_expert
+
+    expert, inner = make_expert(env), env.unwrapped
+    obs, _ = env.reset(seed=init_state, options={"init_state": init_state})
+    expert.reset()
+    steps: dict[str, list] = {k: [] for k in ("images", "depth", "seg", "state", "action")}
+    done = False
+    while not done and (max_steps is None or len(steps["action"]) < max_steps):
+        action = expert.select_action(obs)
+        steps["images"].append(np.stack([obs[v] for v in VIEWS]))  # (V, S, S, 3)
+        steps["depth"].append(np.stack([obs[f"{v}_depth"] for v in VIEWS]).astype(np.float16))
+        steps["seg"].append(np.stack([obs[f"{v}_segmentation"] for v in VIEWS]).astype(np.uint8))
+        steps["state"].append(obs["state"][:8])
+        steps["action"].append(action)
+        obs, _, terminated, truncated, _ = env.step(action)
+        done = terminated or truncated
+    named = list(dict.fromkeys(a for p in inner.task_spec.goal for a in p.args))[:region_queries]
+    regions = [inner.entity_names.index(n) + 1 for n in named] + [NO_REGION] * (region_queries - len(named))
+    out = {k: np.stack(v) for k, v in steps.items()}
+    out["regions"] = np.asarray(regions, np.int16)
+    return out
+
+
+def record(config: RefinerDataConfig, region_queries: int, path: Path, progress: bool = True) -> Path:
+    """Record the expert episodes of `config` to `path` (.npz), unless it is already there."""
+    if path.is_file():
+        return path
+    from rynn.sim import load_suite, make_env
+
+    suite = load_suite(config.suite)
+    tasks = config.tasks if config.tasks is not None else tuple(range(len(suite.tasks)))
+    episodes, texts = [], []
+    with tqdm(total=len(tasks) * config.episodes, desc=f"recording {config.suite}", disable=not progress) as bar:
+        for task in tasks:
+            env = make_env(config.suite, task, image_size=config.image_size, depth=True, segmentation=True)
+            for i in range(config.episodes):
+                episodes.append(_record_episode(env, config.first_init_state + i, config.max_steps, region_queries))
+                texts.append(suite.tasks[task].instruction)
+                bar.update(1)
+            env.close()
+    lengths = np.asarray([len(e["action"]) for e in episodes])
+    arrays = {k: np.concatenate([e[k] for e in episodes]) for k in ("images", "depth", "seg", "state", "action")}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez_compressed(tmp, lengths=lengths, texts=np.asarray(texts), regions=np.stack([e["regions"] for e in episodes]),
+                        **arrays)
+    tmp.rename(path)
+    log.info("recorded %d episodes, %d steps to %s", len(episodes), lengths.sum(), path)
+    return path
+
+
+class RefinerData:
+    """The recorded episodes in memory, and batches for each stage (numpy, drawn from a passed-in generator)."""
+
+    def __init__(self, path: Path, config: RefinerConfig) -> None:
+        with np.load(path) as f:
+            self.arrays = {k: f[k] for k in f.files}
+        self.config = config
+        lengths = self.arrays["lengths"]
+        self.starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+        self.episode_of_step = np.repeat(np.arange(len(lengths)), lengths)  # (N,)
+        self.texts = [str(t) for t in self.arrays["texts"]]
+
+    def __len__(self) -> int:
+        return len(self.episode_of_step)
+
+    def _observations(self, steps: np.ndarray) -> dict[str, np.ndarray]:
+        images = self.arrays["images"][steps]  # (B, V, S, S, 3)
+        views = {v: images[:, i] for i, v in enumerate(VIEWS)}
+        episodes = self.episode_of_step[steps]
+        return {"views": views, "state": self.arrays["state"][steps].astype(np.float32),
+                "texts": [self.texts[e] for e in episodes]}
+
+    def geometry_batch(self, rng: np.random.Generator, batch: int) -> dict:
+        """Stage 1: views, depth (B, V, S, S) in depth_max, region coverage per patch (B, Nq, V, g, g) and which
+        queries have a region (B, Nq)."""
+        c = self.config
+        steps = rng.integers(0, len(self), batch)
+        out = self._observations(steps)
+        out["depth"] = self.arrays["depth"][steps].astype(np.float32) / c.depth_max
+        ids = self.arrays["regions"][self.episode_of_step[steps]]  # (B, Nq)
+        seg = self.arrays["seg"][steps]  # (B, V, S, S)
+        masks = (seg[:, None] == ids[:, :, None, None, None]).astype(np.float32)  # (B, Nq, V, S, S)
+        b, q, v, s, _ = masks.shape
+        g, p = c.grid, s // c.grid
+        out["regions"] = masks.reshape(b, q, v, g, p, g, p).mean(axis=(4, 6))  # (B, Nq, V, g, g)
+        out["region_valid"] = (ids != NO_REGION).astype(np.float32)
+        return out
+
+    def chunk_batch(self, rng: np.random.Generator, batch: int, errors: ActionErrorConfig) -> dict:
+        """Stages 2-3: expert chunks (B, K, A) around a step, their synthetic nominal chunks and the observation at
+        the chunk's anchor step (its first step for chunk_anchor 'start', its last for 'end')."""
+        c = self.config
+        steps = rng.integers(0, len(self), batch)
+        offsets = np.arange(c.chunk_size) - (c.chunk_size - 1 if c.chunk_anchor == "end" else 0)
+        expert, nominal = [], []
+        for step in steps:
+            e = self.episode_of_step[step]
+            start, length = self.starts[e], self.arrays["lengths"][e]
+            actions = self.arrays["action"][start:start + length]  # (T, A)
+            index = np.clip(step - start + offsets, 0, length - 1)  # (K,), the episode's edges repeated
+            expert.append(actions[index])
+            if rng.random() < errors.clean_prob:
+                nominal.append(actions[index].copy())
+            else:
+                nominal.append(perturb_window(actions, index, ActionErrors.draw(errors, rng), errors.noise, rng))
+        out = self._observations(steps)
+        out["expert"], out["nominal"] = np.stack(expert).astype(np.float32), np.stack(nominal).astype(np.float32)
+        return out

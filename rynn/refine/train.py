@@ -1,0 +1,219 @@
+"""Train a GeoRefiner stage: `accelerate launch -m rynn.refine.train recipes/refiner-stage{1,2,3}.yaml [key=value]`.
+
+- Stage 1, geometry pretraining: the text and geometry encoders, the region Q-Former and the depth and region heads
+  train on smooth-L1 depth + BCE/Dice region (rynn.refine.losses; the seed's DINOv2 alignment term is dropped);
+  the rest is frozen.
+- Stage 2, the full refiner (all but the stage-1 heads): nominal chunks are synthetic perturbations of the expert's
+  (rynn.refine.errors); the loss is Eq. 6. Nominal chunks from real base-policy predictions are not built yet.
+- Stage 3, adapter only: everything but the benchmark adapter's MLPs is frozen, trained on the action loss alone,
+  on another suite's trajectories.
+
+Outputs under `out`: data-*.npz (the recorded episodes), refiner/ (config.json + model.safetensors, written at the
+end and on Ctrl-C), train_state.pt (optimizer and step: the same command resumes) and recipe.json.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from rynn.config import ConfigError, apply_overrides, from_dict, load_yaml, save_json, to_dict
+from rynn.refine.adapter import view_adapter
+from rynn.refine.config import RefinerConfig
+from rynn.refine.data import RefinerData, RefinerDataConfig, record
+from rynn.refine.encoder import encode_text
+from rynn.refine.losses import action_loss, depth_loss, region_loss, stage2_loss
+from rynn.refine.model import Refiner, is_refiner_folder, load_refiner, save_refiner
+
+STAGES = (1, 2, 3)
+REFINER_DIR, STATE_FILE, RECIPE_FILE = "refiner", "train_state.pt", "recipe.json"
+STAGE1_MODULES = ("text", "geometry", "region_qformer", "depth_head", "region_head")
+STAGE2_FROZEN = ("depth_head", "region_head")  # temporary stage-1 heads
+
+
+@dataclass
+class RefinerTrainConfig:
+    """Optimisation settings."""
+
+    steps: int = 300
+    batch_size: int = 16
+    lr: float = 1e-3
+    weight_decay: float = 0.0
+    grad_clip: float = 1.0
+    seed: int = 0
+    log_every: int = 10
+
+    def __post_init__(self) -> None:
+        for name in ("steps", "batch_size", "log_every"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"train.{name} must be >= 1, got {getattr(self, name)}")
+        if not self.lr > 0:
+            raise ConfigError(f"train.lr must be > 0, got {self.lr}")
+
+
+@dataclass
+class RefinerRecipe:
+    """One stage's run. With `init_from` (the previous stage's refiner/ folder) the model starts from it, its
+    config updated by the recipe's `model` keys (loss weights, say; a key that changes a tensor's shape fails)."""
+
+    name: str = "refiner"
+    stage: int = 2
+    out: str = "runs/refiner"
+    init_from: str | None = None
+    model: dict = field(default_factory=dict)
+    data: RefinerDataConfig = field(default_factory=RefinerDataConfig)
+    train: RefinerTrainConfig = field(default_factory=RefinerTrainConfig)
+
+    def __post_init__(self) -> None:
+        if self.stage not in STAGES:
+            raise ConfigError(f"stage must be one of {STAGES}, got {self.stage}")
+        if self.stage == 3 and not self.init_from:
+            raise ConfigError("stage 3 tunes the adapter of a trained refiner: set init_from to a stage-2 refiner/")
+
+
+def load_recipe(path: str | Path, overrides: list[str] | None = None) -> RefinerRecipe:
+    """A recipe from YAML plus `a.b=value` overrides."""
+    data = apply_overrides(load_yaml(path), list(overrides or []))
+    return from_dict(RefinerRecipe, data)
+
+
+def build_model(recipe: RefinerRecipe) -> Refiner:
+    """A fresh refiner, or the `init_from` one with the recipe's model keys applied."""
+    if not recipe.init_from:
+        return Refiner(RefinerConfig.from_dict(recipe.model))
+    if not is_refiner_folder(recipe.init_from):
+        raise FileNotFoundError(f"init_from {recipe.init_from!r} is not a refiner folder (config.json + "
+                                "model.safetensors); train the previous stage first")
+    start = load_refiner(recipe.init_from)
+    config = RefinerConfig.from_dict({**start.config.to_dict(), **recipe.model})
+    model = Refiner(config)
+    model.load_state_dict(start.state_dict())
+    return model
+
+
+def set_trainable(model: Refiner, stage: int) -> list[torch.nn.Parameter]:
+    """Freeze what `stage` does not train; return the parameters it does."""
+    for name, p in model.named_parameters():
+        module = name.split(".")[0]
+        if stage == 1:
+            p.requires_grad_(module in STAGE1_MODULES)
+        elif stage == 2:
+            p.requires_grad_(module not in STAGE2_FROZEN)
+        else:
+            p.requires_grad_(module == "adapter")
+    return [p for p in model.parameters() if p.requires_grad]
+
+
+def to_inputs(batch: dict, config: RefinerConfig, device: torch.device) -> tuple[torch.Tensor, ...]:
+    """(views (B, V, 3, S, S), byte ids (B, L), states (B, S)) of a numpy batch."""
+    images = view_adapter(batch["views"], config, device)
+    text = torch.as_tensor(encode_text(batch["texts"], config.text_len), device=device)
+    return images, text, torch.as_tensor(batch["state"], device=device)
+
+
+def stage_loss(model: Refiner, data: RefinerData, stage: int, rng: np.random.Generator, recipe: RefinerRecipe,
+               device: torch.device) -> tuple[torch.Tensor, dict]:
+    """One batch's loss for `stage` and its logged parts."""
+    c, b = model.config, recipe.train.batch_size
+    if stage == 1:
+        batch = data.geometry_batch(rng, b)
+        images, text, _ = to_inputs(batch, c, device)
+        ctx = model.encode(images, text)
+        depth = depth_loss(model.depth_head(ctx.geometry), torch.as_tensor(batch["depth"], device=device))
+        region = region_loss(model.region_head(ctx.regions, ctx.geometry),
+                             torch.as_tensor(batch["regions"], device=device),
+                             torch.as_tensor(batch["region_valid"], device=device))
+        return depth + region, {"depth": depth.item(), "region": region.item()}
+    batch = data.chunk_batch(rng, b, recipe.data.errors)
+    images, text, state = to_inputs(batch, c, device)
+    expert = torch.as_tensor(batch["expert"], device=device)
+    out = model(images, text, torch.as_tensor(batch["nominal"], device=device), state)
+    baseline = action_loss(torch.as_tensor(batch["nominal"], device=device), expert, c).item()
+    if stage == 3:
+        loss = action_loss(out.refined, expert, c)
+        return loss, {"action": loss.item(), "nominal": baseline}
+    loss, parts = stage2_loss(out, expert, c)
+    return loss, {**parts, "nominal": baseline}
+
+
+def train(recipe: RefinerRecipe, progress: bool = True) -> Path:
+    """Run the recipe's stage; return the refiner folder it wrote."""
+    from accelerate import Accelerator
+    from accelerate.utils import set_seed
+
+    acc = Accelerator()
+    set_seed(recipe.train.seed)
+    out = Path(recipe.out)
+    model = build_model(recipe)
+    c = model.config
+    if recipe.data.image_size != c.image_size:
+        raise ConfigError(f"data.image_size ({recipe.data.image_size}) must equal the refiner's image_size "
+                          f"({c.image_size}): the depth and region targets are at that size")
+    path = out / f"data-{recipe.data.suite}-{recipe.data.key()}-q{c.region_queries}.npz"
+    with acc.main_process_first():
+        record(recipe.data, c.region_queries, path, progress and acc.is_main_process)
+    data = RefinerData(path, c)
+    params = set_trainable(model, recipe.stage)
+    optimizer = torch.optim.AdamW(params, lr=recipe.train.lr, weight_decay=recipe.train.weight_decay)
+    step = _resume(out, model, optimizer, recipe)
+    model, optimizer = acc.prepare(model, optimizer)
+    rng = np.random.default_rng([recipe.train.seed, step, acc.process_index])
+    if acc.is_main_process:
+        out.mkdir(parents=True, exist_ok=True)
+        save_json(to_dict(recipe), out / RECIPE_FILE)
+    bar = tqdm(total=recipe.train.steps, initial=step, desc=recipe.name, disable=not (progress and acc.is_main_process))
+    try:
+        model.train()
+        while step < recipe.train.steps:
+            loss, logs = stage_loss(acc.unwrap_model(model), data, recipe.stage, rng, recipe, acc.device)
+            if not torch.isfinite(loss):
+                raise FloatingPointError(f"non-finite loss {loss.item()} at step {step} ({logs})")
+            optimizer.zero_grad(set_to_none=True)
+            acc.backward(loss)
+            acc.clip_grad_norm_(params, recipe.train.grad_clip)
+            optimizer.step()
+            step += 1
+            if step % recipe.train.log_every == 0 or step == recipe.train.steps:
+                bar.set_postfix({k: f"{v:.4f}" for k, v in logs.items()})
+            bar.update(1)
+    except KeyboardInterrupt:
+        acc.print(f"interrupted: saving step {step}")
+        raise
+    finally:
+        bar.close()
+        if acc.is_main_process:
+            _save(out, acc.unwrap_model(model), optimizer, step)
+    return out / REFINER_DIR
+
+
+def _save(out: Path, model: Refiner, optimizer: torch.optim.Optimizer, step: int) -> None:
+    save_refiner(model, out / REFINER_DIR)
+    torch.save({"step": step, "optimizer": optimizer.state_dict()}, out / STATE_FILE)
+
+
+def _resume(out: Path, model: Refiner, optimizer: torch.optim.Optimizer, recipe: RefinerRecipe) -> int:
+    """The step to start from: that of out/train_state.pt (its weights and optimizer loaded) if the run was
+    started before with the same recipe, else 0."""
+    state_path, recipe_path = out / STATE_FILE, out / RECIPE_FILE
+    if not (state_path.is_file() and is_refiner_folder(out / REFINER_DIR) and recipe_path.is_file()):
+        return 0
+    saved = json.loads(recipe_path.read_text())
+    now = to_dict(recipe)
+    if {k: v for k, v in saved.items() if k != "train"} != {k: v for k, v in now.items() if k != "train"}:
+        raise ValueError(f"{out} holds a run of another recipe ({recipe_path}); use another `out` or delete it")
+    state = torch.load(state_path, map_location="cpu", weights_only=True)
+    model.load_state_dict(load_refiner(out / REFINER_DIR).state_dict())
+    optimizer.load_state_dict(state["optimizer"])
+    return int(state["step"])
+
+
+if __name__ == "__main__":  # `python -m rynn.refine.train RECIPE [key=value ...]`: the command lives in rynn.cli
+    from rynn.cli.refine import main
+
+    sys.exit(main())
