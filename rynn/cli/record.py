@@ -38,6 +38,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--object-state", action="store_true",
                    help="a diagnostic, never a result: the state also holds every object's position, so a policy "
                         "trained on it needs no perception")
+    p.add_argument("--perturb", default="",
+                   help="perturbation factors, comma-separated, or 'all' (eval/perturbations/*.yaml), applied to "
+                        "every demo and seeded by --seed (recorded in record_progress.json)")
+    p.add_argument("--level", type=int, default=2, help="level of the --perturb factors, 1..3")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -60,7 +64,7 @@ def _main(argv: list[str]) -> int:
         suite=args.suite, out=args.out, tasks=args.tasks, episodes_per_task=args.episodes_per_task,
         image_size=args.image_size, videos=args.videos, workers=args.workers, resume=args.resume,
         seed=args.seed, commit_every=args.commit_every, repo_id=args.repo_id,
-        action_noise=args.action_noise, object_state=args.object_state,
+        action_noise=args.action_noise, object_state=args.object_state, perturb=args.perturb, level=args.level,
         **({} if args.action_noise_dims is None else {"action_noise_dims": args.action_noise_dims}),
     )
     summary = record(config, progress_bar=not args.quiet)

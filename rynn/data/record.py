@@ -4,6 +4,8 @@ Episode i of a task starts from the task's init state i. Only successful demonst
 (no motion and the gripper command unchanged) are dropped, as in LIBERO's regenerated datasets. Rollouts run in
 spawned worker processes (a process forked after its parent rendered with EGL hangs); the parent alone writes, in
 a fixed order, so the dataset does not depend on the number of workers. Crash safety: see `record_progress`.
+With `perturb` every demo's env applies those perturbation factors (rynn.sim.perturb) at the given level, seeded by
+the recording's seed; the perturbation is part of the settings a `--resume` must repeat.
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ ROBOT_TYPE = "rynn_gripper"
 NOOP_EPS = 1e-4  # an action whose motion part has a smaller norm moves nothing
 # Settings that must match between a recording and its --resume.
 RESUME_KEYS = ("suite", "image_size", "videos", "seed", "repo_id", "action_noise", "action_noise_dims",
-               "object_state")
+               "object_state", "perturbation")
 # DART noise goes on the translation by default: noise on the rotation too tilted the gripper at every step, and the
 # expert then spent three quarters of its frames straightening it (docs/RESULTS.md, section 5)
 TRANSLATION_DIMS = (0, 1, 2)
@@ -67,6 +69,8 @@ class RecordConfig:
     action_noise: float = 0.0  # DART: std of the Gaussian noise added to the executed motion (not the label)
     action_noise_dims: tuple[int, ...] = TRANSLATION_DIMS  # the action dimensions the noise goes on
     object_state: bool = False  # a diagnostic: the state also holds every object's position (RynnEnv)
+    perturb: tuple[str, ...] = ()  # perturbation factors (rynn.sim.perturb) applied to every demo, seeded by `seed`
+    level: int = 2  # their level, 1..3
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
@@ -84,6 +88,28 @@ class RecordConfig:
             self.tasks = tuple(int(t) for t in self.tasks)
         if self.object_state and self.suite == "all":
             raise ValueError("object_state needs one suite (its scenes fix the state's size), got suite 'all'")
+        if self.perturb:
+            from rynn.sim.perturb import Perturbation, parse_factors
+
+            self.perturb = parse_factors(self.perturb)
+            if self.level == 0:
+                raise ValueError("expected --level 1..3 with --perturb (level 0 is the clean recording)")
+            Perturbation(self.perturb, self.level, self.seed)  # a bad level raises here, before any demo runs
+
+    @property
+    def sim_perturbation(self) -> Any:
+        """The rynn.sim.perturb.Perturbation every demo's env applies, or None for a clean recording."""
+        if not self.perturb:
+            return None
+        from rynn.sim.perturb import Perturbation
+
+        return Perturbation(self.perturb, self.level, self.seed)
+
+    @property
+    def perturbation(self) -> dict[str, Any] | None:
+        """The perturbation as record_progress.json stores it (factors, level, seed), None when clean."""
+        p = self.sim_perturbation
+        return None if p is None else {"factors": list(p.factors), "level": p.level, "seed": p.seed}
 
     @property
     def state_dim(self) -> int:
@@ -173,12 +199,13 @@ def rollout_demo(env: Any, expert: Any, suite: str, task: int, init_state: int, 
                  action_noise: ActionNoise = ActionNoise()) -> Demo:
     """Run the expert from `init_state`; keep the non-no-op frames of a successful episode. With `action_noise`
     the env executes the expert's action plus noise (DART) while the frame keeps the clean action."""
-    instruction = str(getattr(env.unwrapped, "instruction", ""))
-    demo = Demo(suite, task, init_state, instruction, success=False, steps=0)
+    demo = Demo(suite, task, init_state, "", success=False, steps=0)
     columns: dict[str, list[np.ndarray]] = {k: [] for k in (*map(image_key, VIEWS), OBS_STATE, ACTION)}
     try:
         ep_seed = episode_seed(seed, suite, task, init_state)
         obs, _ = env.reset(seed=ep_seed, options={"init_state": init_state})
+        # read after the reset: the language perturbation sets the episode's instruction there
+        instruction = demo.instruction = str(getattr(env.unwrapped, "instruction", ""))
         expert.reset()
         rng = np.random.default_rng([ep_seed, 1])
         baseline, previous = physics_warnings(env), None
@@ -280,6 +307,7 @@ def _open_dataset(config: RecordConfig) -> tuple[Any, Progress]:
         recorded.setdefault("action_noise_dims", list(MOTION_DIMS if recorded.get("action_noise") else
                                                       config.action_noise_dims))
         recorded.setdefault("object_state", False)
+        recorded.setdefault("perturbation", None)  # recordings older than --perturb were clean
         mismatch = {k: (recorded.get(k), v) for k, v in config.identity().items() if recorded.get(k) != v}
         if mismatch:
             raise ValueError(f"--resume with settings that differ from the recording (recorded, given): {mismatch}")
@@ -324,8 +352,13 @@ def record(
 ) -> dict[str, Any]:
     """Record the expert's successful demos into `config.out`; returns counts per task and in total."""
     plan = plan if plan is not None else resolve_plan(config)
-    runner = DemoRunner(env_factory or SimEnvFactory(config.image_size, object_state=config.object_state),
-                        expert_factory or BuiltinPolicyFactory("expert"), config.seed, config.noise)
+    perturbation = config.sim_perturbation
+    if perturbation is not None and env_factory is not None and getattr(env_factory, "perturbation", None) \
+            != perturbation:
+        raise ValueError(f"--perturb needs an env factory that applies {perturbation}, got {env_factory!r}")
+    env_factory = env_factory or SimEnvFactory(config.image_size, object_state=config.object_state,
+                                               perturbation=perturbation)
+    runner = DemoRunner(env_factory, expert_factory or BuiltinPolicyFactory("expert"), config.seed, config.noise)
     dataset, progress = _open_dataset(config)
     items = [(s, t, i) for s, tasks in plan.items() for t in tasks for i in range(config.episodes_per_task)
              if Progress.key(s, t, i) not in progress.done]

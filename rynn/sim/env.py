@@ -12,6 +12,7 @@ from rynn.constants import ACTION_DIM, DEFAULT_IMAGE_SIZE, GRIPPER, VIEWS
 from rynn.sim.assets import BURNER_OFF, BURNER_ON, KINDS
 from rynn.sim.init_states import NUM_INIT_STATES, init_state
 from rynn.sim.perturb import Perturbation, Perturber
+from rynn.sim.perturb_geometry import DISTRACTOR_KINDS, distractor_body, distractor_xml
 from rynn.sim.predicates import goal_reached, turned_on
 from rynn.sim.scene import FINGER_OPEN, FINGER_TIP, MAX_IMAGE_SIZE, N_SUBSTEPS, TABLE_TOP, build_model
 from rynn.sim.spec import load_suite
@@ -64,7 +65,9 @@ class RynnEnv(gym.Env):
     that step, 0.0 otherwise) and `truncated` once the task's max_steps have been taken.
 
     With `perturbation` (rynn.sim.perturb.Perturbation) every reset applies its factors to the episode, after the
-    init state is placed; without one (None) the env is the clean suite.
+    init state is placed; without one (None) the env is the clean suite. The `distractors` factor compiles extra
+    bodies into the model; they are no entity (not in `entity_names`, the object state or the goal) and their
+    geoms have segmentation id 0, like the table.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
@@ -81,7 +84,10 @@ class RynnEnv(gym.Env):
         self.max_steps = self.task_spec.max_steps
         self.image_size, self.depth, self.segmentation = image_size, depth, segmentation
         self.render_images, self.render_mode = render, render_mode
-        self.model = build_model(self.task_spec)
+        if perturbation is not None and not isinstance(perturbation, Perturbation):
+            raise ValueError(f"perturbation must be a rynn.sim.perturb.Perturbation or None, got {perturbation!r}")
+        slots = 0 if perturbation is None else perturbation.distractor_slots
+        self.model = build_model(self.task_spec, distractor_xml(slots))  # no distractors: the clean model
         self.data = mujoco.MjData(self.model)
         self.world = World(self.model, self.data, self.task_spec)
         self.entity_names = [e.name for e in self.task_spec.entities]
@@ -95,8 +101,9 @@ class RynnEnv(gym.Env):
         self.observation_space = self._make_obs_space()
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)
         self.init_index, self.steps = 0, 0
-        if perturbation is not None and not isinstance(perturbation, Perturbation):
-            raise ValueError(f"perturbation must be a rynn.sim.perturb.Perturbation or None, got {perturbation!r}")
+        # distractor slot -> kind -> body id (rynn.sim.perturb_geometry); no entity, so segmentation id 0
+        self.distractor_bodies = [{k: self.model.body(distractor_body(i, k)).id for k in DISTRACTOR_KINDS}
+                                  for i in range(slots)]
         self.perturbation = perturbation
         self._perturber = None if perturbation is None else Perturber(perturbation, self)
 

@@ -1,11 +1,14 @@
-"""Perturbations of the suite (camera, light, table, object colour, robot start, sensor noise, language), at reset.
+"""Perturbations of the suite (camera, light, table, object colour, robot start, sensor noise, language,
+distractors, layout, object size), at reset.
 
 The factors and their level ranges are data (`eval/perturbations/{factor}.yaml`); this module validates them and
 applies them to a RynnEnv. A perturbation is a pure function of (factor, level, seed, suite, task, init state):
 its random stream is seeded from a sha256 of those, so an episode is perturbed the same way on any worker. No
 factor touches the init state (object placement) or the goal predicates, and the clean model values are restored
 before every episode's perturbation is applied, because an env is reused across episodes. The sensor noise goes on
-the RGB observations (what a policy sees); `env.render()` shows the perturbed scene without it.
+the RGB observations (what a policy sees); `env.render()` shows the perturbed scene without it. The factors that
+change geometry (distractors, layout, object_size) live in rynn.sim.perturb_geometry; they are applied first, in
+APPLY_ORDER, whatever order the factors were named in, so that a combination is the same perturbation.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import numpy as np
 import yaml
 
 from rynn.constants import VIEWS
+from rynn.sim import perturb_geometry
 from rynn.sim.scene import TABLE_TOP
 from rynn.sim.world import yaw_quat
 
@@ -38,12 +42,19 @@ PARAMS: dict[str, tuple[str, ...]] = {
     "robot_init": ("xy", "z", "yaw_deg"),
     "sensor_noise": ("noise_std", "blur_sigma"),
     "language": ("paraphrase",),
+    "distractors": ("count",),
+    "layout": ("xy", "yaw_deg"),
+    "object_size": ("scale",),
 }
 FACTORS = tuple(PARAMS)
+# Geometry first (fixtures shift, then sizes change, then distractors go where nothing is), then the gripper start.
+APPLY_ORDER = ("layout", "object_size", "distractors", "robot_init", "camera", "light", "table", "object_color",
+               "sensor_noise", "language")
 ALL_FACTORS = "all"
 LEVELS = (1, 2, 3)  # level 0 is the clean env
 # Model fields some factor writes: a snapshot of them is restored before each episode's perturbation.
-_MODEL_FIELDS = ("cam_pos", "cam_quat", "light_dir", "light_diffuse", "light_ambient", "geom_rgba", "mat_rgba")
+_MODEL_FIELDS = ("cam_pos", "cam_quat", "light_dir", "light_diffuse", "light_ambient", "geom_rgba", "mat_rgba",
+                 "geom_size", "geom_pos", "geom_rbound", "geom_aabb", "bvh_aabb", "body_ipos", "body_inertia")
 
 
 def perturbations_dir() -> Path:
@@ -114,6 +125,13 @@ class Perturbation:
         object.__setattr__(self, "level", int(self.level))
         object.__setattr__(self, "seed", int(self.seed))
 
+    @property
+    def distractor_slots(self) -> int:
+        """How many distractor bodies (of every DISTRACTOR_KINDS) the env must compile: 0 without the factor."""
+        if "distractors" not in self.factors or not self.level:
+            return 0
+        return int(load_factor("distractors").levels[self.level]["count"])
+
 
 def episode_rng(factor: str, level: int, seed: int, suite: str, task: str, init_state: int) -> np.random.Generator:
     """The random stream of one factor in one episode: a sha256 of its inputs (Python's hash() is salted)."""
@@ -155,7 +173,7 @@ class Perturber:
 
     def __init__(self, perturbation: Perturbation, env: RynnEnv):
         self.perturbation, self.env = perturbation, env
-        self.active = perturbation.factors if perturbation.level else ()
+        self.active = tuple(sorted(perturbation.factors, key=APPLY_ORDER.index)) if perturbation.level else ()
         self.params = {f: load_factor(f).levels[perturbation.level] for f in self.active}
         task = env.task_spec
         if "language" in self.active and len(task.paraphrases) <= self.params["language"]["paraphrase"]:
@@ -255,3 +273,12 @@ class Perturber:
 
     def _language(self, rng: np.random.Generator, p: dict[str, Any]) -> str:
         return self.env.task_spec.paraphrases[p["paraphrase"]]
+
+    def _distractors(self, rng: np.random.Generator, p: dict[str, Any]) -> None:
+        perturb_geometry.apply_distractors(self.env, rng, p)
+
+    def _layout(self, rng: np.random.Generator, p: dict[str, Any]) -> None:
+        perturb_geometry.apply_layout(self.env, rng, p)
+
+    def _object_size(self, rng: np.random.Generator, p: dict[str, Any]) -> None:
+        perturb_geometry.apply_object_size(self.env, rng, p)

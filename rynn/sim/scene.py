@@ -83,9 +83,10 @@ _FOOTER = f"""
 """
 
 
-def scene_xml(task: TaskSpec) -> str:
-    """The MJCF text of `task`'s scene; objects start at the origin and are placed by an init state."""
-    bodies = "".join(KINDS[e.kind].build(e.name, COLORS[e.color]) for e in task.entities)
+def scene_xml(task: TaskSpec, extra_bodies: str = "") -> str:
+    """The MJCF text of `task`'s scene; objects start at the origin and are placed by an init state.
+    `extra_bodies` (MJCF) goes after them: the distractors of rynn.sim.perturb_geometry, empty for the clean scene."""
+    bodies = "".join(KINDS[e.kind].build(e.name, COLORS[e.color]) for e in task.entities) + extra_bodies
     world = f"""
   <worldbody>
     <light name="sun" directional="true" castshadow="false" pos="0 0 2" dir="0.2 0.3 -1" diffuse="0.4 0.4 0.4"/>
@@ -101,8 +102,8 @@ def scene_xml(task: TaskSpec) -> str:
     return _HEADER + world + _FOOTER
 
 
-def build_model(task: TaskSpec) -> mujoco.MjModel:
-    """Compile `task`'s scene; shadows are off (40x faster CPU rendering)."""
-    model = mujoco.MjModel.from_xml_string(scene_xml(task))
+def build_model(task: TaskSpec, extra_bodies: str = "") -> mujoco.MjModel:
+    """Compile `task`'s scene (plus `extra_bodies`, see scene_xml); shadows are off (40x faster CPU rendering)."""
+    model = mujoco.MjModel.from_xml_string(scene_xml(task, extra_bodies))
     model.vis.quality.shadowsize = 0
     return model

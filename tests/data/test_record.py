@@ -244,3 +244,42 @@ def test_dart_noise_moves_the_env_but_the_label_is_the_clean_action():
         RecordConfig(suite="spatial", out="x", action_noise=0.2, action_noise_dims=(2, 6))
     identity = RecordConfig(suite="spatial", out="x", action_noise=0.2).identity()
     assert identity["action_noise_dims"] == [0, 1, 2]  # as record_progress.json stores it, so --resume matches
+
+
+@pytest.mark.slow
+def test_perturbed_recording_stores_the_perturbation_and_resume_checks_it(tmp_path, capsys):
+    """rynn-record --perturb: one tiny real demo; the paraphrase is the recorded task; --resume must match."""
+    import json
+
+    from rynn.cli.record import main
+    from rynn.data.record_progress import PROGRESS_FILE
+    from rynn.sim import load_suite
+
+    out = tmp_path / "perturbed"
+    args = ["--suite", "spatial", "--tasks", "0", "--episodes-per-task", "1", "--image-size", "16", "--out", str(out),
+            "--quiet", "--perturb", "language,distractors", "--level", "3", "--seed", "4"]
+    assert main(args) == 0
+    config = json.loads((out / PROGRESS_FILE).read_text())["config"]
+    assert config["perturbation"] == {"factors": ["language", "distractors"], "level": 3, "seed": 4}
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    ds = LeRobotDataset("rynn/spatial", root=out)
+    assert ds.num_episodes == 1 and ds[0][TASK] == load_suite("spatial").task(0).paraphrases[2]
+    capsys.readouterr()
+    assert main([a if a != "3" else "2" for a in args] + ["--resume"]) != 0
+    assert "'perturbation': ({'factors': ['language', 'distractors'], 'level': 3, 'seed': 4}, " \
+           "{'factors': ['language', 'distractors'], 'level': 2, 'seed': 4})" in capsys.readouterr().err
+    clean = tmp_path / "clean"
+    record(fake_config(clean, episodes_per_task=1), make_env, make_expert, plan={"fake": [0]}, progress_bar=False)
+    with pytest.raises(ValueError, match=r"'perturbation': \(None, \{'factors': \['camera'\], 'level': 2"):
+        record(fake_config(clean, resume=True, perturb="camera"), plan={"fake": [0]})
+
+
+def test_perturb_settings_are_checked_before_recording():
+    with pytest.raises(ValueError, match="unknown perturbation factor"):
+        RecordConfig(suite="spatial", out="x", perturb="camra")
+    with pytest.raises(ValueError, match="level must be an int in 0..3"):
+        RecordConfig(suite="spatial", out="x", perturb="camera", level=5)
+    with pytest.raises(ValueError, match="an env factory that applies"):
+        record(fake_config("x", perturb="camera"), make_env, make_expert, plan={"fake": [0]})
+    assert RecordConfig(suite="spatial", out="x").identity()["perturbation"] is None

@@ -10,7 +10,11 @@ from rynn.constants import VIEWS
 from rynn.eval.harness import SimEnvFactory
 from rynn.sim.env import WORKSPACE
 from rynn.sim.experts.rollout import run_expert
+from rynn.sim.assets import KINDS
+from rynn.sim.init_states import init_state
 from rynn.sim.perturb import FACTORS, LEVELS, Perturbation, load_factor
+from rynn.sim.perturb_geometry import DISTRACTOR_CLEARANCE, SIZED_KINDS
+from rynn.sim.scene import build_model
 from rynn.sim.spec import SuiteError, parse_suite
 
 AGENTVIEW, WRIST = VIEWS
@@ -133,11 +137,14 @@ def test_clean_values_are_restored_between_episodes():
     env = rs.make_env("spatial", 0, image_size=SIZE, perturbation=Perturbation("all", 3, seed=2))
     first = env.reset(seed=0, options={"init_state": 3})[0]
     model = env.unwrapped.model
-    fields = [model.cam_pos.copy(), model.light_diffuse.copy(), model.geom_rgba.copy(), model.mat_rgba.copy()]
+    names = ("cam_pos", "light_diffuse", "geom_rgba", "mat_rgba", "geom_size", "geom_pos", "bvh_aabb", "body_ipos")
+    fields = [getattr(model, name).copy() for name in names]
+    qpos = env.unwrapped.data.qpos.copy()
     env.reset(seed=0, options={"init_state": 7})
     again = env.reset(seed=0, options={"init_state": 3})[0]
-    for before, now in zip(fields, [model.cam_pos, model.light_diffuse, model.geom_rgba, model.mat_rgba]):
-        np.testing.assert_array_equal(before, now)
+    for before, name in zip(fields, names):
+        np.testing.assert_array_equal(before, getattr(model, name), err_msg=name)
+    np.testing.assert_array_equal(qpos, env.unwrapped.data.qpos)
     for key in first:
         np.testing.assert_array_equal(first[key], again[key])
 
@@ -164,3 +171,137 @@ def test_expert_solves_under_every_factor_at_level_3(factor):
         wins = [run_expert(env, i).success for i in (0, 1)]
         assert all(wins), f"{factor}: {suite}/{task} {wins}"
         env.close()
+
+
+# --- geometry factors: distractors, layout, object_size -------------------------------------------------------
+def entity_geoms(env):
+    return np.flatnonzero(env.world.entity_of_geom >= 0)
+
+
+def test_distractors_are_extra_bodies_that_no_task_knows():
+    clean, c_obs, c_info = reset(suite="object", task=0, object_state=True, segmentation=True)
+    env, obs, info = reset(suite="object", task=0, object_state=True, segmentation=True,
+                           perturbation=Perturbation(("distractors",), 3, seed=1))
+    assert env.model.nbody == clean.model.nbody + 9 and env.entity_names == clean.entity_names
+    assert clean.model.nbody == build_model(clean.task_spec).nbody  # the clean env compiles no distractor
+    np.testing.assert_array_equal(obs["state"], c_obs["state"])  # object state: the task's entities only
+    assert info == c_info
+    on_table = [b for slot in env.distractor_bodies for b in slot.values() if env.data.xpos[b][2] > -0.1]
+    assert len(on_table) == 3
+    for b in on_table:  # clear of every task object
+        for name, e in zip(env.entity_names, env.task_spec.entities):
+            gap = np.linalg.norm(env.data.xpos[b][:2] - env.world.pos(name)[:2])
+            assert gap >= KINDS[e.kind].footprint + DISTRACTOR_CLEARANCE, name
+    seg = obs[f"{AGENTVIEW}_segmentation"]
+    assert seg.max() <= len(env.entity_names) + 1
+    moved = obs[AGENTVIEW] != c_obs[AGENTVIEW]
+    assert moved.any() and (seg[moved.any(-1)] == 0).mean() > 0.9  # the new pixels are id 0 (no entity)
+    # the task's physics is untouched (the distractors sit clear of its objects)
+    action = np.array([0.3, -0.2, -0.3, 0.0, 0.0, 0.0, -1.0])
+    for _ in range(3):
+        np.testing.assert_allclose(env.step(action)[0]["state"], clean.step(action)[0]["state"], atol=1e-5)
+
+
+def test_layout_shifts_fixtures_and_receptacles_only():
+    task = rs.load_suite("long").task(2)
+    clean, c_obs, _ = reset(suite="long", task=2, render=False)
+    env, obs, _ = reset(suite="long", task=2, render=False, perturbation=Perturbation(("layout",), 3, seed=0))
+    lo, hi = load_factor("layout").levels[3]["xy"]
+    moved = 0
+    for e in task.entities:
+        shift = np.abs(env.world.pos(e.name)[:2] - clean.world.pos(e.name)[:2])
+        kind = KINDS[e.kind]
+        if kind.movable and kind.support is None and kind.container is None:
+            assert shift.max() < 1e-3, e.name  # manipulated objects stay (up to settling)
+        elif shift.max() > 1e-3:
+            moved += 1
+            assert np.all(shift >= lo - 1e-3) and np.all(shift <= hi + 1e-3), (e.name, shift)
+    assert moved >= 3
+    np.testing.assert_array_equal(env.model.geom_size, clean.model.geom_size)
+    np.testing.assert_allclose(obs["state"], c_obs["state"], atol=1e-6)  # the gripper starts where it did
+    assert init_state(task, 3).as_array().tobytes() == init_state(task, 3).as_array().tobytes()
+
+
+def test_object_size_scales_the_objects_and_nothing_else():
+    clean, c_obs, _ = reset(suite="long", task=0, render=False)
+    env, obs, _ = reset(suite="long", task=0, render=False, perturbation=Perturbation(("object_size",), 3, seed=0))
+    lo, hi = load_factor("object_size").levels[3]["scale"]
+    geoms = entity_geoms(env)
+    others = np.setdiff1d(np.arange(env.model.ngeom), geoms)
+    np.testing.assert_array_equal(env.model.geom_size[others], clean.model.geom_size[others])  # table, gripper
+    for name, e in zip(env.entity_names, env.task_spec.entities):
+        g = env.model.body_geomadr[env.world.body[name]]
+        ratio = env.model.geom_size[g][env.model.geom_size[g] > 0] / clean.model.geom_size[g][env.model.geom_size[g] > 0]
+        if e.kind in SIZED_KINDS:
+            assert np.allclose(ratio, ratio[0]) and 1 - hi - 1e-9 <= ratio[0] <= 1 + hi + 1e-9
+            assert abs(ratio[0] - 1) >= lo - 1e-9, name
+        else:
+            np.testing.assert_array_equal(ratio, 1.0)
+        np.testing.assert_allclose(env.world.pos(name)[:2], clean.world.pos(name)[:2], atol=2e-3)
+    np.testing.assert_allclose(obs["state"], c_obs["state"], atol=1e-6)  # the gripper starts where it did
+
+
+def test_object_size_matches_compiling_the_scaled_body():
+    """The in-place scaling gives the bounding volumes MuJoCo's compiler would (else contacts are missed)."""
+    import mujoco
+
+    env, _, _ = reset(suite="object", task=0, render=False, perturbation=Perturbation(("object_size",), 3, seed=0))
+    m = env.model
+    name = next(n for n, e in zip(env.entity_names, env.task_spec.entities) if e.kind == "basket")
+    body = env.world.body[name]
+    g0, ng = m.body_geomadr[body], m.body_geomnum[body]
+    s = m.geom_size[g0, 0] / build_model(env.task_spec).geom_size[g0, 0]
+    spec = mujoco.MjSpec.from_string(f"<mujoco><worldbody>{KINDS['basket'].build('o', (1, 1, 1))}</worldbody></mujoco>")
+    for geom in spec.geoms:
+        geom.size, geom.pos = np.array(geom.size) * s, np.array(geom.pos) * s
+    ref = spec.compile()
+    b, b0, nb = ref.body("o").id, m.body_bvhadr[body], m.body_bvhnum[body]
+    np.testing.assert_allclose(m.geom_rbound[g0: g0 + ng], ref.geom_rbound[:ng], atol=1e-12)
+    np.testing.assert_allclose(m.bvh_aabb[b0: b0 + nb], ref.bvh_aabb[ref.body_bvhadr[b]:][:nb], atol=1e-12)
+    np.testing.assert_allclose(m.body_ipos[body], ref.body_ipos[b], atol=1e-12)
+
+
+@pytest.mark.parametrize("factor", ("distractors", "layout", "object_size"))
+def test_geometry_factor_is_a_function_of_the_episode(factor):
+    def qpos(seed, init=3):
+        env, _, _ = reset(suite="goal", task=1, init=init, render=False, perturbation=Perturbation((factor,), 3, seed))
+        return env.data.qpos.copy(), env.model.geom_size.copy()
+
+    (a, sa), (b, sb) = qpos(0), qpos(0)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(sa, sb)
+    (c, sc), (d, sd) = qpos(1), qpos(0, init=4)
+    assert not (np.array_equal(a, c) and np.array_equal(sa, sc))
+    assert not (np.array_equal(a, d) and np.array_equal(sa, sd))
+
+
+@pytest.mark.parametrize("suite, task", [("spatial", 1), ("object", 2), ("goal", 5), ("long", 3)])
+def test_no_factor_at_level_3_warns_or_blows_up(suite, task):
+    """250 random actions (a fresh episode at each termination) with every factor at level 3 at once."""
+    env = rs.make_env(suite, task, render=False, perturbation=Perturbation("all", 3, seed=0))
+    env.reset(seed=0, options={"init_state": 5})
+    data, rng = env.unwrapped.data, np.random.default_rng(0)
+    for step in range(250):
+        obs, _, terminated, truncated, _ = env.step(rng.uniform(-1, 1, 7))
+        assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(obs["state"])), step
+        if terminated or truncated:
+            env.reset(seed=step, options={"init_state": step % rs.NUM_INIT_STATES})
+    assert data.warning.number.sum() == 0, data.warning.number
+    env.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("suite, task", [(s, t) for s in rs.list_suites() for t in range(10)])
+def test_every_task_under_every_factor_at_level_3_steps_without_warnings(suite, task):
+    """The issue's reliability bar on every task: 250 random-action steps, all factors at level 3, two episodes."""
+    env = rs.make_env(suite, task, render=False, perturbation=Perturbation("all", 3, seed=task))
+    data, rng = env.unwrapped.data, np.random.default_rng(task)
+    for init in (0, 7):
+        env.reset(seed=init, options={"init_state": init})
+        for step in range(250):
+            obs, _, terminated, truncated, _ = env.step(rng.uniform(-1, 1, 7))
+            assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(obs["state"])), (init, step)
+            if terminated or truncated:
+                break
+    assert data.warning.number.sum() == 0, data.warning.number
+    env.close()
