@@ -35,7 +35,8 @@ class RefinerConfig:
     `start` for bases that predict a chunk from one observation (RynnPolicy.predict_action_chunk), `end` for
     step-wise bases (the experts), whose chunk is the window of their last K actions (rynn.refine.policy).
     bound (s): the largest correction per dimension; |A_refined - A_nominal| <= s holds by construction.
-    gate_init_bias: the gate MLP's last bias; -8 makes sigmoid ~3e-4, so an untrained refiner is the identity.
+    gate_init_bias: the gate MLP's last bias (gamma = sigmoid of it at init, about 0.12 at -2); an untrained
+        refiner is the identity through its zeroed residual head, not through a closed gate.
     """
 
     benchmark: str = "rynn"  # which fixed converters the adapter uses (rynn.refine.adapter.CONVERTERS)
@@ -57,7 +58,7 @@ class RefinerConfig:
     refiner_layers: int = 2
     dropout: float = 0.0
     bound: tuple[float, ...] = DEFAULT_BOUND
-    gate_init_bias: float = -8.0
+    gate_init_bias: float = -2.0
     use_gate: bool = True  # False: the ablation without the gate (gamma = 1)
     use_regions: bool = True  # False: the ablation without region tokens (C = G)
     lambda_gate: float = 0.01

@@ -113,6 +113,12 @@ class Refiner(nn.Module):
         last = self.gate_head[1][-1]
         nn.init.zeros_(last.weight)  # gamma = sigmoid(gate_init_bias) exactly at init, whatever the input
         nn.init.constant_(last.bias, config.gate_init_bias)
+        # The residual starts at exactly 0 (its last layer zeroed), so an untrained refiner is the identity whatever
+        # the gate; a gate closed at init instead (bias -8) never opened: both factors of gamma * dA got gradients
+        # scaled by the other's ~3e-4, and stage 2 left the nominal chunk as it was after 600 steps.
+        res = self.residual_head[1][-1]
+        nn.init.zeros_(res.weight)
+        nn.init.zeros_(res.bias)
 
     def encode(self, images: torch.Tensor, text_ids: torch.Tensor) -> Context:
         """Adapted views (B, V, 3, S, S) and byte ids (B, L) -> G and R."""

@@ -67,7 +67,27 @@ def test_an_untrained_refiner_leaves_actions_unchanged(tiny_config):
     with torch.no_grad():
         out = model(images, text, nominal, state)
     assert (out.refined - nominal).abs().max() < 1e-3
-    assert out.residual.abs().max() > 1e-3  # the gate, not a dead residual, keeps it still
+    # the zeroed residual head keeps it still; the gate starts open enough to learn through
+    assert out.residual.abs().max() == 0
+    torch.testing.assert_close(out.gate, torch.full_like(out.gate, torch.sigmoid(torch.tensor(-2.0)).item()))
+
+
+def test_a_few_steps_learn_to_correct_a_constant_offset(tiny_config):
+    """The gate must open under training: with a gate closed at init (bias -8) the refined chunk stayed the
+    nominal one after 600 stage-2 steps, because gamma and the residual each got gradients scaled by the other."""
+    torch.manual_seed(0)
+    model = Refiner(tiny_config)
+    images, text, nominal, state = make_inputs(tiny_config, scale=1.0)
+    target = nominal - 0.05  # the base is off by 5 cm of normalised action on every dimension
+    opt = torch.optim.AdamW(model.parameters(), lr=1e-3, weight_decay=0.0)
+    first = None
+    for _ in range(60):
+        err = (model(images, text, nominal, state).refined - target).abs().mean()
+        first = float(err) if first is None else first
+        opt.zero_grad()
+        err.backward()
+        opt.step()
+    assert float(err) < 0.2 * first  # measured: 0.02x with this init, 0.57x with the closed gate
 
 
 def test_without_the_gate_the_residual_is_applied_whole(tiny_config):
