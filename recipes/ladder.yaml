@@ -173,7 +173,8 @@ stages:
           --image-size, "{image_size}", --out, "{out}/eval/{name}"]
     outputs: ["{out}/eval/{name}/results.json"]
   - name: "eval_{run}_{mode}"
-    foreach: [{run: [v1, v1_img, h1, h1_wm, dart, dart_fg, dart_xyz, small, diag_objects], mode: [continuous, discrete]}]
+    foreach: [{run: [v1, v1_img, h1, h1_wm, dart, dart_fg, dart_xyz, small, diag_objects, small_grouped, small_value],
+               mode: [continuous, discrete]}]
     run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, "{mode}", --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_{mode}"]

@@ -1,0 +1,39 @@
+# GeoRefiner on the spatial suite (docs/RESULTS.md, the GeoRefiner section): stages 1 and 2 on expert episodes of
+# init states 0..{train_episodes}-1, then the noisy-expert base with and without the refiner on held-out init
+# states 40..44 (the same episodes and seeds).
+#   rynn-pipeline recipes/refiner-spatial.yaml
+#   rynn-pipeline recipes/refiner-spatial.yaml vars.stage2_steps=3000        (a longer stage 2)
+title: "GeoRefiner over the noisy expert on the {suite} suite"
+out: runs/refiner-spatial
+vars:
+  suite: spatial
+  tasks: "0,1,2,3,4,5,6,7,8,9"
+  train_episodes: 10             # expert episodes per task for stages 1 and 2 (init states 0..9)
+  stage1_steps: 600
+  stage2_steps: 1500
+  first_heldout: 40
+  heldout_episodes: 5
+  eval_seed: 7
+  workers: 1
+  accelerate_config: recipes/accelerate/cpu.yaml
+stages:
+  - name: stage1
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage1.yaml, "out={out}/stage1", "data.suite={suite}", "data.episodes={train_episodes}",
+          "train.steps={stage1_steps}"]
+    outputs: ["{out}/stage1/refiner"]
+  - name: stage2
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2", "init_from={out}/stage1/refiner", "data.suite={suite}",
+          "data.episodes={train_episodes}", "train.steps={stage2_steps}"]
+    outputs: ["{out}/stage2/refiner"]
+  - name: eval_noisy_expert
+    run: [rynn-eval, --policy, noisy-expert, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}",
+          --first-init-state, "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64",
+          --out, "{out}/eval/noisy_expert"]
+    outputs: ["{out}/eval/noisy_expert/results.json"]
+  - name: eval_refined
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/stage2/refiner", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64", --out, "{out}/eval/refined"]
+    outputs: ["{out}/eval/refined/results.json"]
