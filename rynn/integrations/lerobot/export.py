@@ -1,0 +1,66 @@
+"""`export_for_lerobot(checkpoint)`: the files LeRobot needs to load a rynn checkpoint, written beside it.
+
+A rynn checkpoint's config.json is rynn's own (RynnConfig of rynn.model), so LeRobot's files go into a subfolder,
+`<checkpoint>/lerobot/` by default: config.json (the `rynn` policy config, pointing at the checkpoint with `..`, so
+the two move together) and the policy_preprocessor / policy_postprocessor pipelines. No weights are copied. Then
+
+    lerobot-eval --policy.path=<checkpoint>/lerobot --env.type=rynn --env.task=spatial \
+        --env.discover_packages_path=rynn.integrations.lerobot --eval.n_episodes=...
+
+Also: `python -m rynn.integrations.lerobot.export CHECKPOINT [--out DIR] [--mode discrete] [--device cpu]`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from rynn.constants import ACTION, ACTION_DIM, OBS_STATE, image_key
+
+LEROBOT_DIR = "lerobot"
+
+
+def export_for_lerobot(checkpoint: str | Path, out: str | Path | None = None, mode: str = "continuous",
+                       device: str = "cpu", **policy_fields) -> Path:
+    """Write LeRobot's config.json and processor files for the rynn checkpoint folder `checkpoint` into `out`
+    (default `<checkpoint>/lerobot`); `mode` and `policy_fields` are fields of configuration_rynn.RynnConfig.
+    Returns `out`. The checkpoint is loaded once, so a broken one fails here, naming what is wrong."""
+    from lerobot.configs import FeatureType, PolicyFeature
+
+    from rynn.integrations.lerobot.configuration_rynn import RynnConfig
+    from rynn.integrations.lerobot.processor_rynn import make_rynn_pre_post_processors
+    from rynn.loading import load_for_inference
+
+    checkpoint = Path(checkpoint).resolve()
+    out = Path(out) if out is not None else checkpoint / LEROBOT_DIR
+    bundle = load_for_inference(checkpoint)  # raises ModelFolderError naming the file for a non-checkpoint
+    cfg = bundle.model.config
+    size = bundle.tokenizers.vq.config.image_size
+    inputs = {image_key(v): PolicyFeature(type=FeatureType.VISUAL, shape=(3, size, size)) for v in cfg.views}
+    if bundle.sample_config.use_state:
+        inputs[OBS_STATE] = PolicyFeature(type=FeatureType.STATE, shape=(bundle.tokenizers.state_action.dim("state"),))
+    config = RynnConfig(checkpoint=os.path.relpath(checkpoint, out.resolve()), mode=mode, device=device,
+                        input_features=inputs,
+                        output_features={ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(ACTION_DIM,))},
+                        **policy_fields)
+    out.mkdir(parents=True, exist_ok=True)
+    config._save_pretrained(out)
+    preprocessor, postprocessor = make_rynn_pre_post_processors(config)
+    preprocessor.save_pretrained(out)
+    postprocessor.save_pretrained(out)
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("checkpoint")
+    parser.add_argument("--out", default=None, help=f"default: CHECKPOINT/{LEROBOT_DIR}")
+    parser.add_argument("--mode", default="continuous", choices=("continuous", "discrete"))
+    parser.add_argument("--device", default="cpu")
+    args = parser.parse_args(argv)
+    print(export_for_lerobot(args.checkpoint, args.out, args.mode, args.device))
+
+
+if __name__ == "__main__":
+    main()
