@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 
 from rynn.cli._startup import run_cli
+from rynn.constants import VIEWS
 from rynn.data.cache import build_cache
-from rynn.data.lerobot_io import LeRobotSource
+from rynn.data.lerobot_io import LeRobotSource, parse_features
 from rynn.data.tokenizer_build import BUILD_CONFIG_FILE
 from rynn.tokenizers.tokenizer_set import TokenizerSet
 
@@ -17,6 +18,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--tokenizers", required=True, help="tokenizer folder from rynn-tokenizer build")
     parser.add_argument("--out", required=True, help="cache folder")
     parser.add_argument("--views", nargs="+", default=None, help="views to cache (default: the tokenizers' views)")
+    parser.add_argument("--features", nargs="+", default=None, metavar="NAME=KEY",
+                        help="dataset feature of each view (the recipe's data.features), e.g. "
+                             "agentview=observation.images.image (default: the tokenizers' build config, else "
+                             "observation.images.<view>)")
     parser.add_argument("--batch-size", type=int, default=64)
     parser.add_argument("--device", default="cpu", help="device of the VQ encoder, e.g. cpu or cuda")
     parser.add_argument("--overwrite", action="store_true", help="replace a cache built with other tokenizers")
@@ -28,12 +33,17 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
-def _default_views(tokenizer_dir: str) -> tuple[str, ...] | None:
+def _build_config(tokenizer_dir: str) -> dict:
     import json
     from pathlib import Path
 
     path = Path(tokenizer_dir) / BUILD_CONFIG_FILE
-    return tuple(json.loads(path.read_text())["views"]) if path.is_file() else None
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def _default_views(tokenizer_dir: str) -> tuple[str, ...] | None:
+    views = _build_config(tokenizer_dir).get("views")
+    return tuple(views) if views else None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -45,7 +55,12 @@ def _main(argv: list[str]) -> None:
     args = parse_args(argv)
     tokenizers = TokenizerSet.load(args.tokenizers, device=args.device)
     views = tuple(args.views) if args.views else _default_views(args.tokenizers)
-    source = LeRobotSource(args.dataset, **({"views": views} if views else {}))
+    if args.features:
+        features = parse_features(args.features)
+    else:  # the tokenizers' mapping, for the views cached here
+        built = _build_config(args.tokenizers).get("features") or {}
+        features = {k: v for k, v in built.items() if k in (*(views or VIEWS), "state", "action")}
+    source = LeRobotSource(args.dataset, **({"views": views} if views else {}), features=features)
     cache = build_cache(source, tokenizers, args.out, batch_size=args.batch_size, overwrite=args.overwrite,
                         progress=not args.no_progress, shifts=args.shifts, shift_px=args.shift_px, seed=args.seed)
     print(f"cache {cache.dir}: {cache.num_frames} frames x {len(cache.views)} views, {cache.grid}x{cache.grid} codes, "

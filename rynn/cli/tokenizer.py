@@ -1,5 +1,8 @@
 """rynn-tokenizer build --config tokenizers/<name>.yaml --dataset DIR --out DIR [key.path=value ...]
-rynn-tokenizer refit --tokenizers DIR --dataset DIR [--dataset DIR ...] --out DIR"""
+rynn-tokenizer refit --tokenizers DIR --dataset DIR [--dataset DIR ...] --out DIR [--features NAME=KEY ...]
+
+A dataset with other feature names: `features.agentview=observation.images.image` (build, a config override) or
+`--features state=observation.joints` (refit)."""
 
 from __future__ import annotations
 
@@ -7,6 +10,7 @@ import argparse
 
 from rynn.cli._startup import run_cli
 from rynn.config import load_config
+from rynn.data.lerobot_io import parse_features
 from rynn.data.tokenizer_build import TokenizerBuildConfig, build_tokenizers, refit_state_action, summarize
 
 
@@ -25,6 +29,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     refit.add_argument("--dataset", required=True, action="append",
                        help="LeRobotDataset root folder; repeat for every dataset a run trains on")
     refit.add_argument("--out", required=True, help="output folder of the refitted set")
+    refit.add_argument("--features", nargs="+", default=None, metavar="NAME=KEY",
+                       help="the datasets' state / action feature keys, e.g. state=observation.joints")
     return parser.parse_args(argv)
 
 
@@ -36,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str]) -> None:
     args = parse_args(argv)
     if args.command == "refit":
-        tokenizers = refit_state_action(args.tokenizers, args.dataset, args.out)
+        tokenizers = refit_state_action(args.tokenizers, args.dataset, args.out, parse_features(args.features))
         print(f"wrote {args.out} (state {tokenizers.state_action.dim('state')}-d, bins fitted on "
               f"{len(args.dataset)} dataset(s), fingerprint {tokenizers.fingerprint()})")
         return

@@ -1,7 +1,8 @@
 """Pretokenized cache: the VQ codes of every frame of every view, as uint16 memory maps, built once.
 
 Folder: `codes_<view>.u16` (N, h, w) uint16, `index.npz` (episode_index, frame_index, episode_bounds) and
-`meta.json` (written last: its presence marks a complete cache) with the tokenizer and dataset fingerprints.
+`meta.json` (written last: its presence marks a complete cache) with the tokenizer and dataset fingerprints and
+the dataset feature each view was encoded from (`features`: a cache is only reused under the same feature mapping).
 
 Augmentation that survives tokenisation: with `shifts=S` the cache also holds S shifted encodings of every frame,
 `codes_<view>_shift<k>.u16` for k = 1..S. Variant k of an episode is the episode's frames shifted by one (dx, dy)
@@ -18,6 +19,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from rynn.constants import image_key
 from rynn.data.lerobot_io import LeRobotSource
 from rynn.tokenizers.tokenizer_set import TokenizerSet
 
@@ -108,11 +110,24 @@ class TokenCache:
                 f"are {fingerprint}; rebuild it with rynn-tokenize --overwrite"
             )
 
+    @property
+    def features(self) -> dict[str, str]:
+        """The dataset feature each cached view was encoded from (caches from before the mapping: rynn's names)."""
+        return dict(self.meta.get("features") or {v: image_key(v) for v in self.views})
+
     def check_dataset(self, source: LeRobotSource) -> None:
         if source.fingerprint() != self.meta["dataset_fingerprint"]:
             raise CacheMismatchError(
                 f"token cache {self.dir} was built from dataset {self.meta['dataset_fingerprint']} "
                 f"({self.meta['dataset']}), not from {source.root} ({source.fingerprint()})"
+            )
+        cached, wanted = self.features, source.view_features()
+        differ = {v: (cached[v], wanted[v]) for v in wanted if v in cached and cached[v] != wanted[v]}
+        if differ:
+            which = ", ".join(f"view {v!r} from {a!r}, not {b!r}" for v, (a, b) in differ.items())
+            raise CacheMismatchError(
+                f"token cache {self.dir} encoded {which} as the feature mapping now asks; rebuild it "
+                "(rynn-tokenize --overwrite) or use another cache folder"
             )
 
     def codes(self, view: str, rows: np.ndarray | int, variant: int = 0) -> np.ndarray:
@@ -173,6 +188,7 @@ def build_cache(source: LeRobotSource, tokenizers: TokenizerSet, out_dir: str | 
         "dataset_fingerprint": source.fingerprint(),
         "dataset": str(source.root),
         "views": list(source.views),
+        "features": source.view_features(),
         "grid": grid,
         "num_frames": n,
         "codebook_size": vq.codebook_size,

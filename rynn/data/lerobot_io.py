@@ -2,13 +2,20 @@
 
 The whole dataset is opened (no episode filter), so a row index is the frame's global index. Frames stored as
 images are read from parquet in batches; frames stored as video are decoded per episode.
+
+Feature names: rynn's datasets store view `v` as `observation.images.<v>`, the state as `observation.state` and the
+action as `action`. A dataset recorded elsewhere is read through a feature mapping (the recipe's `data.features`)
+from rynn's names, the model's view names plus `state` and `action`, to the dataset's feature keys; names the
+mapping leaves out keep rynn's own. A LIBERO-format LeRobotDataset is read by
+`{agentview: observation.images.image, wrist: observation.images.wrist_image}`, a one-camera SO-100 dataset by a
+model with `views: [agentview]` and `{agentview: observation.images.laptop}`.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -17,22 +24,59 @@ from rynn.constants import ACTION, OBS_STATE, VIEWS, image_key
 from rynn.data.record_progress import check_recording
 
 INFO_FILE = ("meta", "info.json")
+STATE_NAME, ACTION_NAME = "state", "action"  # the mapping's names of the state and action features
+# Columns every LeRobotDataset has: left out when a message lists a dataset's features.
+_BOOKKEEPING = ("timestamp", "frame_index", "episode_index", "index", "task_index")
 
 
 class DatasetFeatureError(ValueError):
     """The dataset lacks a feature rynn needs, or stores it in an unexpected shape."""
 
 
+def resolve_features(views: tuple[str, ...], features: Mapping[str, str] | None = None) -> dict[str, str]:
+    """The dataset feature key that each of `views`, `state` and `action` is read from: `features` where it names
+    them, rynn's own keys otherwise. A name that is neither a view nor state/action is refused (a typo)."""
+    features = dict(features or {})
+    if {STATE_NAME, ACTION_NAME} & set(views):
+        raise DatasetFeatureError(f"a view may not be named {STATE_NAME!r} or {ACTION_NAME!r}, got views {list(views)}")
+    known = (*views, STATE_NAME, ACTION_NAME)
+    unknown = sorted(set(features) - set(known))
+    if unknown:
+        raise DatasetFeatureError(f"feature mapping names {unknown}, which are neither the views {list(views)} nor "
+                                  f"{STATE_NAME!r} / {ACTION_NAME!r}; it maps names among {list(known)} to dataset "
+                                  "feature keys")
+    bad = {k: v for k, v in features.items() if not isinstance(v, str) or not v}
+    if bad:
+        raise DatasetFeatureError(f"feature mapping values must be dataset feature keys (strings), got {bad}")
+    default = {**{v: image_key(v) for v in views}, STATE_NAME: OBS_STATE, ACTION_NAME: ACTION}
+    return {name: features.get(name, key) for name, key in default.items()}
+
+
+def parse_features(items: list[str] | None) -> dict[str, str]:
+    """`NAME=KEY` command-line items (e.g. `agentview=observation.images.image`) as a feature mapping."""
+    out = {}
+    for item in items or []:
+        name, sep, key = item.partition("=")
+        if not sep or not name or not key:
+            raise ValueError(f"expected a feature mapping item NAME=KEY (e.g. agentview=observation.images.image), "
+                             f"got {item!r}")
+        out[name] = key
+    return out
+
+
 class LeRobotSource:
     """Columns of a local LeRobotDataset as numpy arrays, plus batched access to its frames."""
 
-    def __init__(self, root: str | Path, views: tuple[str, ...] = VIEWS, need_images: bool = True):
+    def __init__(self, root: str | Path, views: tuple[str, ...] = VIEWS, need_images: bool = True,
+                 features: Mapping[str, str] | None = None):
         from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
         self.root = Path(root)
         if not self.root.joinpath(*INFO_FILE).is_file():
             raise FileNotFoundError(f"not a LeRobotDataset: {self.root.joinpath(*INFO_FILE)} does not exist")
         self.views = tuple(views)
+        self.feature_map = resolve_features(self.views, features)  # view / state / action -> dataset feature key
+        state_key, action_key = self.feature_map[STATE_NAME], self.feature_map[ACTION_NAME]
         # A rynn-record folder that crashed mid-recording, or whose parts disagree, gets rynn's own message here,
         # not lerobot's offline-hub or parquet error (an interrupted but finalized recording is usable).
         check_recording(self.root, allow_interrupted=True)
@@ -40,10 +84,10 @@ class LeRobotSource:
         self.features = self.dataset.meta.features
         self._check_features(need_images)
         cols = self.dataset.hf_dataset.select_columns(
-            [OBS_STATE, ACTION, "episode_index", "frame_index", "timestamp", "task_index"]
+            [state_key, action_key, "episode_index", "frame_index", "timestamp", "task_index"]
         ).with_format("numpy")[:]
-        self.states = np.asarray(cols[OBS_STATE], np.float32)  # (N, S)
-        self.actions = np.asarray(cols[ACTION], np.float32)  # (N, A)
+        self.states = np.asarray(cols[state_key], np.float32)  # (N, S)
+        self.actions = np.asarray(cols[action_key], np.float32)  # (N, A)
         self.episode_index = np.asarray(cols["episode_index"], np.int64)  # (N,)
         self.frame_index = np.asarray(cols["frame_index"], np.int64)  # (N,)
         self.timestamps = np.asarray(cols["timestamp"], np.float64)  # (N,)
@@ -77,7 +121,11 @@ class LeRobotSource:
         return [self.task(int(start)) for start, _ in self.episode_bounds]
 
     def image_shape(self, view: str) -> tuple[int, ...]:
-        return tuple(self.features[image_key(view)]["shape"])
+        return tuple(self.features[self._image_key(view)]["shape"])
+
+    def view_features(self) -> dict[str, str]:
+        """The dataset feature key each of this source's views is read from."""
+        return {v: self.feature_map[v] for v in self.views}
 
     def fingerprint(self) -> str:
         """Hash of the dataset's structure (features, episode lengths): a cache built from it must match."""
@@ -111,22 +159,37 @@ class LeRobotSource:
 
     # ---- helpers ------------------------------------------------------------------------------------------
     def _image_key(self, view: str) -> str:
-        key = image_key(view)
+        key = self.feature_map.get(view, image_key(view))
         if key not in self.features:
-            raise DatasetFeatureError(f"dataset {self.root} has no view {view!r} (feature {key!r})")
+            raise DatasetFeatureError(f"dataset {self.root} has no view {view!r} (feature {key!r}); "
+                                      f"its features: {self.describe_features()}")
         return key
 
+    def describe_features(self) -> str:
+        """The dataset's own features with dtype and shape, e.g. `observation.state (float32, [8])`."""
+        return ", ".join(f"{k} ({ft.get('dtype')}, {list(ft.get('shape') or [])})"
+                         for k, ft in sorted(self.features.items()) if k not in _BOOKKEEPING)
+
     def _check_features(self, need_images: bool) -> None:
-        needed = [OBS_STATE, ACTION] + ([image_key(v) for v in self.views] if need_images else [])
-        missing = [k for k in needed if k not in self.features]
+        names = [STATE_NAME, ACTION_NAME] + (list(self.views) if need_images else [])
+        missing = {n: self.feature_map[n] for n in names if self.feature_map[n] not in self.features}
         if missing:
+            lacks = ", ".join(f"{n!r} -> {k!r}" for n, k in missing.items())
             raise DatasetFeatureError(
-                f"dataset {self.root} lacks feature(s) {missing}; expected {needed}, has {sorted(self.features)}"
+                f"dataset {self.root} lacks feature(s) {list(missing.values())} (mapped from {lacks}); the dataset's "
+                f"features: {self.describe_features()}. Map rynn's names to them with data.features (recipe) or "
+                f"--features NAME=KEY, e.g. {{{self.views[0]}: observation.images.<camera>}}"
             )
+        for n in (STATE_NAME, ACTION_NAME):
+            key, ft = self.feature_map[n], self.features[self.feature_map[n]]
+            if len(ft.get("shape") or ()) != 1 or ft["dtype"] in ("image", "video", "string"):
+                raise DatasetFeatureError(f"dataset {self.root}: the {n} feature {key!r} must be a 1-D numeric vector, "
+                                          f"got {ft['dtype']} of shape {list(ft.get('shape') or [])}")
         for v in self.views if need_images else ():
-            ft = self.features[image_key(v)]
+            key = self.feature_map[v]
+            ft = self.features[key]
             if ft["dtype"] not in ("image", "video") or len(ft["shape"]) != 3:
-                raise DatasetFeatureError(f"feature {image_key(v)!r} must be an image or video, got {ft}")
+                raise DatasetFeatureError(f"feature {key!r} (view {v!r}) must be an image or video, got {ft}")
 
     def _episode_bounds(self) -> np.ndarray:
         """(E, 2) [start, stop) rows per episode; requires each episode's frames to be contiguous."""

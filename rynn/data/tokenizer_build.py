@@ -37,6 +37,8 @@ class TokenizerBuildConfig:
 
     name: str = "tiny"
     views: tuple[str, ...] = VIEWS
+    # rynn name (view, state, action) -> the dataset's feature key, as the recipe's data.features
+    features: dict[str, str] = field(default_factory=dict)
     vq: VQConfig = field(default_factory=VQConfig)
     vq_train: VQTrainConfig = field(default_factory=VQTrainConfig)
     text: TextConfig = field(default_factory=TextConfig)
@@ -59,7 +61,7 @@ def load_frames(source: LeRobotSource, rows: np.ndarray, size: int, max_frames: 
 def build_tokenizers(cfg: TokenizerBuildConfig, dataset: str | Path, out: str | Path,
                      progress: bool = True) -> tuple[TokenizerSet, dict]:
     """Train and save a TokenizerSet to `out`; returns it with the held-out VQ metrics."""
-    source = LeRobotSource(dataset, views=cfg.views)
+    source = LeRobotSource(dataset, views=cfg.views, features=cfg.features)
     stages = tqdm(total=4, desc="building tokenizers", unit="stage", disable=not progress)
     train_eps, val_eps = split_episodes(source.num_episodes, cfg.vq_train.val_fraction, cfg.vq_train.seed)
     size, tc = cfg.vq.image_size, cfg.vq_train
@@ -87,17 +89,20 @@ def build_tokenizers(cfg: TokenizerBuildConfig, dataset: str | Path, out: str | 
     return tokenizers, metrics
 
 
-def refit_state_action(source_set: str | Path, datasets: list[str | Path], out: str | Path) -> TokenizerSet:
+def refit_state_action(source_set: str | Path, datasets: list[str | Path], out: str | Path,
+                       features: dict[str, str] | None = None) -> TokenizerSet:
     """A copy of the tokenizer set in `source_set` (the same VQ and text model) whose state/action statistics are
     fitted again, with its build config's binning, on every frame of `datasets`: for a run that trains on more
-    datasets than the set was built from, or on a state of another size (the diagnostic object state)."""
+    datasets than the set was built from, or on a state of another size (the diagnostic object state).
+    `features`: the datasets' state / action feature keys where they are not rynn's (views are not read)."""
     source_set, out = Path(source_set), Path(out)
     if not datasets:
         raise ValueError("refit_state_action needs at least one dataset")
     if out.resolve() == source_set.resolve():
         raise ValueError(f"--out {out} is the source tokenizer set; write the refitted set to a new folder")
     base = TokenizerSet.load(source_set)
-    sources = [LeRobotSource(d, need_images=False) for d in datasets]
+    columns = {k: v for k, v in (features or {}).items() if k in ("state", "action")}
+    sources = [LeRobotSource(d, need_images=False, features=columns) for d in datasets]
     dims = {str(s.root): s.states.shape[1] for s in sources}
     if len(set(dims.values())) != 1:
         raise ValueError(f"the datasets' states differ in size, so one set of bins cannot fit them: {dims}")

@@ -47,7 +47,16 @@ def build_training_data(cfg: DataConfig, model: RynnConfig, seed: int, acc: Acce
                                                      cfg.max_text_tokens))
     train_parts, held_parts = [], []
     for root in cfg.datasets:
-        source = LeRobotSource(root, views=model.views)
+        source = LeRobotSource(root, views=model.views, features=cfg.features)
+        # The dataset's state and action sizes must be the ones the tokenizers were fitted on.
+        for kind, found in (("state", source.states.shape[1]), ("action", source.actions.shape[1])):
+            expected = tokenizers.state_action.dim(kind)
+            if found != expected and (kind == "action" or cfg.use_state):
+                raise ConfigError(
+                    f"dataset {root}: its {kind} ({source.feature_map[kind]!r}) has {found} dims, but the tokenizers' "
+                    f"{kind} has {expected}; build the tokenizers on this dataset (rynn-tokenizer build) or refit "
+                    f"their statistics on it (rynn-tokenizer refit), or map data.features.{kind} to another feature"
+                )
         cache_dir = Path(cfg.cache_dir) / Path(root).name
         with acc.main_process_first():
             cache = build_cache(source, tokenizers, cache_dir, progress=acc.is_main_process, shifts=cfg.shifts,

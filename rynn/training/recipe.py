@@ -18,6 +18,12 @@ class DataConfig:
 
     Each dataset's VQ codes are cached in `cache_dir/<dataset folder name>` (built on first use if missing).
     Whole episodes are held out by a split seeded with train.seed; held-out episodes never reach training.
+
+    `features` maps rynn's names (the model's views, `state`, `action`) to every dataset's feature keys, for
+    datasets recorded elsewhere; names it leaves out keep rynn's own (`observation.images.<view>`,
+    `observation.state`, `action`). LIBERO format: `{agentview: observation.images.image, wrist:
+    observation.images.wrist_image}`; one camera: `model.views: [agentview]` and `{agentview:
+    observation.images.laptop}`. The tokenizers must be fitted on such a dataset's state and action (their sizes).
     """
 
     datasets: tuple[str, ...] = ()
@@ -33,6 +39,7 @@ class DataConfig:
     # Every batch holds one sample kind (the epoch's leftovers aside): a VLA batch is then padded to the policy
     # prompt, not to the longer world-model sample beside it (StepBatches; benchmarks/train_speed.py --grouped)
     group_by_kind: bool = False
+    features: dict[str, str] = field(default_factory=dict)  # rynn name -> dataset feature key (see above)
 
     def __post_init__(self) -> None:
         self.datasets = tuple(self.datasets)
