@@ -94,7 +94,8 @@ def test_not_a_policy_folder_gives_the_usual_error(tmp_path, fresh_loaders, caps
     with pytest.raises(ValueError, match=r"cannot load a policy from checkpoint folder .*no loader "
                                          r"accepted it \(tried \['lerobot_loader', 'checkpoint_loader'\]\)"):
         resolve_policy(str(tmp_path))
-    with pytest.raises(ValueError, match=r"unknown policy .*expected one of \['expert', 'random', 'noop'\]"):
+    builtins = r"\['expert', 'random', 'noop', 'noisy-expert'\]"
+    with pytest.raises(ValueError, match=r"unknown policy .*expected one of " + builtins):
         resolve_policy(str(tmp_path / "missing"))
     assert main(["--policy", str(tmp_path), "--suite", "spatial", "--out", str(tmp_path / "eval"), "--quiet"]) == 2
     assert "rynn-eval: error: cannot load a policy from checkpoint folder" in capsys.readouterr().err

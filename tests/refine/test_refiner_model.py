@@ -83,11 +83,11 @@ def test_a_few_steps_learn_to_correct_a_constant_offset(tiny_config):
     first = None
     for _ in range(60):
         err = (model(images, text, nominal, state).refined - target).abs().mean()
-        first = float(err) if first is None else first
+        first = err.item() if first is None else first
         opt.zero_grad()
         err.backward()
         opt.step()
-    assert float(err) < 0.2 * first  # measured: 0.02x with this init, 0.57x with the closed gate
+    assert err.item() < 0.2 * first  # measured: 0.02x with this init, 0.57x with the closed gate
 
 
 def test_without_the_gate_the_residual_is_applied_whole(tiny_config):
