@@ -33,6 +33,7 @@ vars:
   steps_h1: 1100
   steps_small: 2000              # the half-width rung's steps: its step takes 0.51x h1_wm's (benchmarks/train_speed.py)
   steps_grouped: 2350            # small with one sample kind per batch: its step takes 0.85x small's (section 7)
+  steps_long: 4500               # small_grouped for the epochs lever: about 100 min alone on one core (1.3 s a step)
   fg_weight: 4.0                 # VQ lever: extra loss weight of foreground (object) pixels
   dart_sigma: 0.2                # DART: noise on the executed motion of the recorded demos (labels stay clean)
   first_heldout: 40
@@ -147,6 +148,16 @@ stages:
           "train.save_every=200", "model.history=1", "data.wm_ratio=0.2", "model.backbone.hidden_size=128",
           "model.backbone.intermediate_size=344", "data.group_by_kind=true", "model.value_embed.enabled=true"]
     outputs: ["{out}/small_value/checkpoints/last"]
+  # Section 10, the epochs lever: small_grouped's configuration for {steps_long} steps (about 5 epochs of the
+  # training split against 2.8), the final configuration's budget of at most 2 hours
+  #   rynn-pipeline recipes/ladder.yaml --only train_small_long
+  - name: train_small_long
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=small_long,
+          "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
+          "data.cache_dir={out}/cache", "train.steps={steps_long}", "train.eval_every=250",
+          "train.save_every=250", "model.history=1", "data.wm_ratio=0.2", "model.backbone.hidden_size=128",
+          "model.backbone.intermediate_size=344", "data.group_by_kind=true"]
+    outputs: ["{out}/small_long/checkpoints/last"]
   # Lever 6, a diagnostic and never a result: h1_wm with every object's position appended to the state tokens
   # (rynn-record --object-state; the bins refitted on that state, the VQ and text model the ladder's). If it does
   # not approach the state-based MLP's 94%, the model or the training is at fault too, not only perception.
@@ -173,7 +184,8 @@ stages:
           --image-size, "{image_size}", --out, "{out}/eval/{name}"]
     outputs: ["{out}/eval/{name}/results.json"]
   - name: "eval_{run}_{mode}"
-    foreach: [{run: [v1, v1_img, h1, h1_wm, dart, dart_fg, dart_xyz, small, diag_objects, small_grouped, small_value],
+    foreach: [{run: [v1, v1_img, h1, h1_wm, dart, dart_fg, dart_xyz, small, diag_objects, small_grouped, small_value,
+                    small_long],
                mode: [continuous, discrete]}]
     run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, "{mode}", --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",

@@ -2,7 +2,8 @@
 # by 1 + a random sign times uniform(lo, hi), one factor per object: its geom sizes and positions, bounding volumes,
 # centre of mass and inertia (the mass stays), and a movable one is raised to rest on the table again. The
 # articulated fixtures (cabinet, stove) keep their size: their handle and knob positions are constants the experts
-# and predicates share. The goal predicates are unchanged (their areas and heights are the clean kinds').
+# and predicates share. The goal predicates judge each object at its own scale (world.scale: areas, floor, rim and
+# bottom heights scaled with the body).
 description: size of the manipulated objects and receptacles (uniform scale per object)
 levels:
   1: {scale: [0.03, 0.06]}

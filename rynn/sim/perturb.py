@@ -190,6 +190,7 @@ class Perturber:
         for name, value in self._clean.items():
             getattr(m, name)[:] = value
         m.vis.headlight.ambient[:], m.vis.headlight.diffuse[:] = self._clean_headlight
+        self.env.world.scale = dict.fromkeys(self.env.world.scale, 1.0)
         self._noise = None
         instruction = task.instruction
         for factor in self.active:

@@ -17,7 +17,7 @@ import numpy as np
 
 from rynn.sim.assets import COLORS, DRAWER_TRAVEL, KINDS
 from rynn.sim.scene import TABLE_TOP
-from rynn.sim.spec import TABLE_XY
+from rynn.sim.spec import TABLE_XY, TaskSpec
 from rynn.sim.world import yaw_quat
 
 if TYPE_CHECKING:
@@ -139,6 +139,15 @@ def _set_pose(env: RynnEnv, name: str, xy: np.ndarray, yaw: float) -> None:
         d.mocap_quat[mid] = yaw_quat(yaw)
 
 
+def layout_keeps(task: TaskSpec, name: str) -> bool:
+    """Whether the layout factor leaves entity `name` where the init state put it: every object the task moves
+    (the first argument of a goal predicate) and every small graspable object (blocks, cylinders), so that a spatial
+    task's referent keeps its relation; fixtures and the other receptacles (plate, bowl) shift."""
+    kind = KINDS[task.entity(name).kind]
+    moved_by_task = any(p.name in ("On", "In") and p.args[0] == name for p in task.goal)
+    return moved_by_task or (kind.movable and kind.yaw_period > 0 and kind.container is None)
+
+
 def apply_layout(env: RynnEnv, rng: np.random.Generator, p: dict[str, Any]) -> None:
     """Shift every fixture and receptacle (a kind others go on or in) by a random xy offset of the level's size,
     and turn the fixtures by a small yaw; a shift that would overlap another entity's footprint or leave the table
@@ -146,9 +155,9 @@ def apply_layout(env: RynnEnv, rng: np.random.Generator, p: dict[str, Any]) -> N
     w, task = env.world, env.task_spec
     tx0, tx1, ty0, ty1 = TABLE_XY
     for e in task.entities:
+        if layout_keeps(task, e.name):
+            continue
         kind = KINDS[e.kind]
-        if kind.movable and kind.support is None and kind.container is None:
-            continue  # a manipulated object, not a fixture or receptacle
         xy, yaw = w.pos(e.name)[:2], w.yaw(e.name)
         others = [(w.pos(o.name)[:2], KINDS[o.kind].footprint) for o in task.entities if o.name != e.name]
         for _ in range(LAYOUT_TRIES):
@@ -185,6 +194,7 @@ def apply_object_size(env: RynnEnv, rng: np.random.Generator, p: dict[str, Any])
             continue
         body = w.body[e.name]
         _scale_body(m, body, s)
+        w.scale[e.name] = s  # the predicates judge the object by its scaled size
         if KINDS[e.kind].movable:
             d.qpos[_free_adr(m, body) + 2] += (s - 1.0) * KINDS[e.kind].bottom
     mujoco.mj_forward(m, d)

@@ -25,24 +25,33 @@ def _released(world: World, name: str) -> bool:
     return world.touching_fingers(name) == 0 and float(np.linalg.norm(vel)) < SETTLED_SPEED
 
 
+def _bottom(world: World, obj: str, local_z: float) -> float:
+    """Height of `obj`'s lowest point, given its origin's height `local_z`, at the object's own (scaled) size."""
+    return local_z - KINDS[world.task.entity(obj).kind].bottom * world.scale[obj]
+
+
 def on(world: World, obj: str, support: str) -> bool:
-    """`obj`'s centre is above `support`'s support area and its bottom rests at that surface's height."""
+    """`obj`'s centre is above `support`'s support area and its bottom rests at that surface's height.
+
+    A body scaled about its origin (the object_size perturbation, `world.scale`) has its area and surface height
+    scaled with it: the point is compared in the clean body's units, the heights at the scaled size."""
     area = KINDS[world.task.entity(support).kind].support
-    kind = KINDS[world.task.entity(obj).kind]
+    s = world.scale[support]
     local = world.to_local(support, world.pos(obj))
-    bottom = local[2] - kind.bottom
+    bottom = _bottom(world, obj, local[2])
     lo, hi = ON_Z_TOL
-    return (area.contains(local[:2]) and area.z_low + lo <= bottom <= area.z_low + hi
+    return (area.contains(local[:2] / s) and area.z_low * s + lo <= bottom <= area.z_low * s + hi
             and _released(world, obj))
 
 
 def inside(world: World, obj: str, container: str) -> bool:
-    """`obj`'s centre lies inside `container`'s inner area and its bottom between the floor and the rim."""
+    """`obj`'s centre lies inside `container`'s inner area and its bottom between the floor and the rim (both at
+    the container's scaled size, as in `on`)."""
     kind = KINDS[world.task.entity(container).kind]
-    area = kind.container
+    area, s = kind.container, world.scale[container]
     local = world.to_local(container, world.pos(obj), kind.container_body)
-    bottom = local[2] - KINDS[world.task.entity(obj).kind].bottom
-    return (area.contains(local[:2]) and area.z_low + IN_Z_TOL <= bottom <= area.z_high
+    bottom = _bottom(world, obj, local[2])
+    return (area.contains(local[:2] / s) and area.z_low * s + IN_Z_TOL <= bottom <= area.z_high * s
             and _released(world, obj))
 
 

@@ -41,6 +41,9 @@ class World:
             if kind.drawer or kind.knob:
                 jname = f"{e.name}/slide" if kind.drawer else f"{e.name}/hinge"
                 self.joint[e.name] = model.jnt_qposadr[model.joint(jname).id]
+        # entity -> uniform scale of its body about its origin (the object_size perturbation; 1.0 when clean): the
+        # predicates read the scaled heights and areas, so a scaled object is judged by its own size
+        self.scale = {e.name: 1.0 for e in task.entities}
         root = model.body_rootid
         self.entity_of_geom = np.full(model.ngeom, -1, dtype=np.int64)  # geom -> entity index (-1: none)
         for i, e in enumerate(task.entities):

@@ -13,8 +13,9 @@ from rynn.sim.experts.rollout import run_expert
 from rynn.sim.assets import KINDS
 from rynn.sim.init_states import init_state
 from rynn.sim.perturb import FACTORS, LEVELS, Perturbation, load_factor
-from rynn.sim.perturb_geometry import DISTRACTOR_CLEARANCE, SIZED_KINDS
-from rynn.sim.scene import build_model
+from rynn.sim.perturb_geometry import DISTRACTOR_CLEARANCE, SIZED_KINDS, layout_keeps
+from rynn.sim import predicates
+from rynn.sim.scene import TABLE_TOP, build_model
 from rynn.sim.spec import SuiteError, parse_suite
 
 AGENTVIEW, WRIST = VIEWS
@@ -210,8 +211,7 @@ def test_layout_shifts_fixtures_and_receptacles_only():
     moved = 0
     for e in task.entities:
         shift = np.abs(env.world.pos(e.name)[:2] - clean.world.pos(e.name)[:2])
-        kind = KINDS[e.kind]
-        if kind.movable and kind.support is None and kind.container is None:
+        if layout_keeps(task, e.name):
             assert shift.max() < 1e-3, e.name  # manipulated objects stay (up to settling)
         elif shift.max() > 1e-3:
             moved += 1
@@ -220,6 +220,15 @@ def test_layout_shifts_fixtures_and_receptacles_only():
     np.testing.assert_array_equal(env.model.geom_size, clean.model.geom_size)
     np.testing.assert_allclose(obs["state"], c_obs["state"], atol=1e-6)  # the gripper starts where it did
     assert init_state(task, 3).as_array().tobytes() == init_state(task, 3).as_array().tobytes()
+
+
+@pytest.mark.parametrize("suite, task", [("long", 1), ("long", 5), ("spatial", 0)])
+def test_layout_keeps_every_block_cylinder_and_object_the_task_moves(suite, task):
+    spec = rs.load_suite(suite).task(task)
+    kept = {e.name for e in spec.entities if layout_keeps(spec, e.name)}
+    assert {e.name for e in spec.entities if e.kind in ("block", "cylinder")} <= kept
+    assert {p.args[0] for p in spec.goal if p.name in ("On", "In")} <= kept
+    assert not kept & {e.name for e in spec.entities if not KINDS[e.kind].movable}  # fixtures always shift
 
 
 def test_object_size_scales_the_objects_and_nothing_else():
@@ -239,6 +248,30 @@ def test_object_size_scales_the_objects_and_nothing_else():
             np.testing.assert_array_equal(ratio, 1.0)
         np.testing.assert_allclose(env.world.pos(name)[:2], clean.world.pos(name)[:2], atol=2e-3)
     np.testing.assert_allclose(obs["state"], c_obs["state"], atol=1e-6)  # the gripper starts where it did
+
+
+def test_predicates_judge_a_scaled_object_by_its_own_size():
+    env, _, _ = reset(suite="long", task=5, init=9, render=False, perturbation=Perturbation(("object_size",), 3, seed=0))
+    movable = [e for e in env.task_spec.entities if KINDS[e.kind].movable and e.kind in SIZED_KINDS]
+    assert any(abs(env.world.scale[e.name] - 1.0) >= 0.1 for e in movable)
+    for e in movable:  # every scaled object rests on the table: its scaled bottom is at the table top
+        z = env.world.pos(e.name)[2]
+        assert abs(predicates._bottom(env.world, e.name, z) - TABLE_TOP) < 2e-3, e.name
+    clean, _, _ = reset(suite="long", task=5, init=9, render=False)
+    assert set(clean.world.scale.values()) == {1.0}
+    first = dict(env.world.scale)
+    env.reset(seed=0, options={"init_state": 9})  # restored to 1.0, then the same episode draws the same scales
+    assert env.world.scale == first
+    env.reset(seed=0, options={"init_state": 3})
+    assert env.world.scale != first and max(abs(s - 1.0) for s in env.world.scale.values()) <= 0.15 + 1e-9
+
+
+@pytest.mark.parametrize("suite, task, factor, init", [("long", 1, "layout", 8), ("long", 5, "object_size", 9)])
+def test_level_3_episodes_the_expert_once_failed(suite, task, factor, init):
+    # long/1: layout moved the red block beside the turned cabinet; long/5: the clean predicate read a shrunk cylinder
+    # in an enlarged bowl as out of it. Both fixed (layout keeps the blocks; predicates read world.scale).
+    env = rs.make_env(suite, task, image_size=SIZE, render=False, perturbation=Perturbation((factor,), 3, seed=0))
+    assert run_expert(env, init).success
 
 
 def test_object_size_matches_compiling_the_scaled_body():
