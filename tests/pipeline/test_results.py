@@ -152,6 +152,13 @@ def test_ladder_rungs_differ_in_their_lever():
         "data.datasets=[runs/ladder/data/spatial]", "data.datasets=[runs/ladder/data/spatial_objects]",
         "data.tokenizers=runs/ladder/tokenizers", "data.tokenizers=runs/ladder/tokenizers_objects",
         "name=diag_objects", "name=h1_wm"]
+    assert sorted(set(runs["small_grouped"]) ^ set(runs["small"])) == [  # batches of one sample kind
+        "data.group_by_kind=true", "name=small", "name=small_grouped", "train.steps=2000", "train.steps=2350"]
+    assert sorted(set(runs["small_value"]) ^ set(runs["small_grouped"])) == [  # bin tokens that embed their value
+        "model.value_embed.enabled=true", "name=small_grouped", "name=small_value"]
+    assert sorted(set(runs["small_long"]) ^ set(runs["small_grouped"])) == [  # epochs: the same run, longer
+        "name=small_grouped", "name=small_long", "train.eval_every=200", "train.eval_every=250",
+        "train.save_every=200", "train.save_every=250", "train.steps=2350", "train.steps=4500"]
     assert p.stages[-1].builtin == "results"
 
 
