@@ -54,6 +54,13 @@ def test_checkpoint_folder_layout_pruning_and_reload(data_dir, tmp_path):
     model, tokenizers = load_pretrained(step)
     assert len(tokenizers.vocab) == model.config.vocab_size
     assert not list(root.glob(".tmp*"))
+    # LeRobot's files are written at save time and point at the checkpoint itself, so the folder loads in LeRobot
+    from rynn.integrations.lerobot.modeling_rynn import RynnPolicy as LeRobotRynnPolicy
+
+    policy = LeRobotRynnPolicy.from_pretrained(root / "last" / "lerobot")
+    assert Path(policy.checkpoint).resolve() == step.resolve()
+    assert set(policy.config.input_features) == {"observation.images.agentview", "observation.images.wrist",
+                                                 "observation.state"}
 
 
 def test_resume_refuses_a_run_trained_with_other_tokenizers(data_dir, tmp_path):

@@ -3,6 +3,7 @@
     step_000200/
       config.json  backbone/  model.safetensors  tokenizers/  vocab.json   (rynn/model/pretrained.py)
       train_config.json                                                    (the resolved recipe)
+      lerobot/            (LeRobot's config.json and processors, pointing at `..`: train.lerobot_files)
       training_state/     (accelerate: optimizer and RNG of every process, loaded with weights_only=True;
                            scheduler.json, the LR schedule's state as JSON; progress.json)
     last -> step_000200                                                    (a relative symlink, replaced atomically)
@@ -60,6 +61,8 @@ def save(
     acc.save_state(str(tmp / STATE_DIR))
     if acc.is_main_process:
         model.save_pretrained(tmp, tokenizers, state_dict)
+        if getattr(getattr(recipe, "train", None), "lerobot_files", False):
+            write_lerobot_files_for(tmp, model.config, tokenizers)
         save_json(recipe, tmp / TRAIN_CONFIG_FILE)
         (tmp / STATE_DIR / PROGRESS_FILE).write_text(json.dumps({"step": step}) + "\n")
         if scheduler is not None:
@@ -71,6 +74,18 @@ def save(
         _prune(run_dir, keep_last)
     acc.wait_for_everyone()
     return final
+
+
+def write_lerobot_files_for(folder: Path, config: RynnConfig, tokenizers: Any) -> Path:
+    """LeRobot's files in `folder/lerobot`, so `lerobot-eval --policy.path=<checkpoint>/lerobot` loads the checkpoint
+    without an export step (rynn.integrations.lerobot.export)."""
+    from rynn.integrations.lerobot.export import LEROBOT_DIR, write_lerobot_files
+
+    layout = config.layout
+    if layout is None:
+        raise ValueError(f"cannot write LeRobot's files into {folder}: the model config has no layout")
+    state_dim = tokenizers.state_action.dim("state") if layout.use_state else None
+    return write_lerobot_files(folder / LEROBOT_DIR, folder, config.views, tokenizers.vq.config.image_size, state_dim)
 
 
 def restore(acc: Accelerator, checkpoint: str | Path, tokenizer_fingerprint: str, scheduler: Any = None) -> int:

@@ -71,6 +71,7 @@ class TrainConfig:
     eval_batches: int = 4
     save_every: int = 200
     keep_last: int = 3
+    lerobot_files: bool = True  # write LeRobot's config and processors into every checkpoint (<ckpt>/lerobot)
     resume: bool = True  # continue from runs/<name>/checkpoints/last when it exists
 
     def __post_init__(self) -> None:
