@@ -28,8 +28,10 @@ $(STAMP): pyproject.toml
 	@$(MAKE) --no-print-directory system-deps
 	@py="$(call find_python)"; if [ -z "$$py" ]; then echo "error: no Python >= 3.12 found; set PYTHON=/path/to/python3.12"; exit 1; fi; \
 	echo "using $$py ($$($$py --version))"; [ -x $(PY) ] || $$py -m venv $(VENV)
-	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[dev]'
+	$(PY) -m pip install -q --no-cache-dir --upgrade pip
+	@# no wheel cache: torch's CUDA build and its libraries are ~4.5 GB installed, and a cached copy of the wheels
+	@# on top of that has filled a small disk before (CI: "No space left on device")
+	$(PY) -m pip install -q --no-cache-dir -e '.[dev]'
 	@touch $(STAMP)
 
 test: setup
