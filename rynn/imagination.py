@@ -41,6 +41,7 @@ def expert_episode(suite: str, task: int, init_state: int, horizon: int, image_s
     """Roll the scripted expert for up to `horizon` steps from a fixed init state (stops early on success)."""
     from rynn.sim import make_env
     from rynn.sim.experts import make_expert
+    from rynn.sim.rollout import run_steps
 
     env = make_env(suite, task, image_size=image_size)
     try:
@@ -48,14 +49,10 @@ def expert_episode(suite: str, task: int, init_state: int, horizon: int, image_s
         expert = make_expert(env)
         expert.reset()
         first = {**obs, TASK: str(env.unwrapped.instruction)}
-        actions, frames = [], []
-        for _ in range(horizon):
-            action = np.asarray(expert.select_action(obs), np.float32)
-            obs, _r, terminated, truncated, _info = env.step(action)
-            actions.append(action)
-            frames.append(obs)
-            if terminated or truncated:
-                break
+        actions, seen = [], []
+        outcome = run_steps(env, lambda o: np.asarray(expert.select_action(o), np.float32), obs,
+                            on_step=lambda o, a: (seen.append(o), actions.append(a)), max_steps=horizon)
+        frames = [*seen[1:], outcome.obs]  # the observation after each action
     finally:
         env.close()
     views = [k for k in first if isinstance(first[k], np.ndarray) and first[k].ndim == 3]

@@ -26,8 +26,8 @@ LAYERS = [
 ]
 # (importing module, imported unit): upward imports that remain, and what removes them.
 KNOWN = {
-    # the recorder runs its episodes on the evaluation's step loop and worker pool: the seams issue's item 2
-    # (one rollout core and one pool, below both) removes these
+    # the recorder shares the step loop with evaluation (rynn.sim.rollout) but still takes eval's worker pool
+    # helpers and policy factories: moving the pool below both (the seams issue's item 2) removes this
     ("rynn.data.record", "rynn.eval"),
 }
 

@@ -34,9 +34,9 @@ from rynn.data.record_progress import (
     commit,
     rollback,
 )
-from rynn.eval.episode import FAIL_UNSTABLE, episode_seed, exception_reason, physics_warnings
 from rynn.eval.harness import EnvFactory, SimEnvFactory, exit_with_parent
 from rynn.eval.policies import BuiltinPolicyFactory, PolicyFactory
+from rynn.sim.rollout import StepOutcome, episode_seed, exception_reason, run_steps
 
 log = logging.getLogger(__name__)
 
@@ -201,6 +201,7 @@ def rollout_demo(env: Any, expert: Any, suite: str, task: int, init_state: int, 
     the env executes the expert's action plus noise (DART) while the frame keeps the clean action."""
     demo = Demo(suite, task, init_state, "", success=False, steps=0)
     columns: dict[str, list[np.ndarray]] = {k: [] for k in (*map(image_key, VIEWS), OBS_STATE, ACTION)}
+    outcome = StepOutcome()  # filled as the loop goes: the steps taken survive an exception
     try:
         ep_seed = episode_seed(seed, suite, task, init_state)
         obs, _ = env.reset(seed=ep_seed, options={"init_state": init_state})
@@ -208,28 +209,25 @@ def rollout_demo(env: Any, expert: Any, suite: str, task: int, init_state: int, 
         instruction = demo.instruction = str(getattr(env.unwrapped, "instruction", ""))
         expert.reset()
         rng = np.random.default_rng([ep_seed, 1])
-        baseline, previous = physics_warnings(env), None
-        while True:
-            action = np.asarray(expert.select_action({**obs, TASK: instruction}), dtype=np.float32)
-            if is_noop(action, previous):
+        previous: list[np.ndarray | None] = [None]
+
+        def keep(seen: dict[str, Any], action: np.ndarray) -> None:
+            if is_noop(action, previous[0]):
                 demo.noops += 1
             else:
                 for view in VIEWS:
-                    columns[image_key(view)].append(obs[view])
-                columns[OBS_STATE].append(np.asarray(obs["state"], dtype=np.float32))
+                    columns[image_key(view)].append(seen[view])
+                columns[OBS_STATE].append(np.asarray(seen["state"], dtype=np.float32))
                 columns[ACTION].append(action)
-            previous = action
-            obs, _reward, terminated, truncated, info = env.step(noisy_action(action, action_noise, rng))
-            demo.steps += 1
-            if baseline is not None and np.any(physics_warnings(env) > baseline):
-                demo.failure = FAIL_UNSTABLE  # MuJoCo reset a blown-up simulation: not a demonstration to keep
-                break
-            if terminated or truncated or info.get("is_success", False):
-                demo.success = bool(info.get("is_success", False))
-                demo.failure = None if demo.success else ("timeout" if truncated else "terminated without success")
-                break
+            previous[0] = action
+
+        # an unstable simulation (MuJoCo reset it) or a non-finite state ends the demo unsaved, like a timeout
+        run_steps(env, lambda o: np.asarray(expert.select_action({**o, TASK: instruction}), np.float32),
+                  obs, execute=lambda a: noisy_action(a, action_noise, rng), on_step=keep, outcome=outcome)
+        demo.success, demo.failure = outcome.success, outcome.failure
     except Exception as exc:  # noqa: BLE001 - a failed demo is reported and not saved
         demo.success, demo.failure = False, exception_reason(exc)
+    demo.steps = outcome.steps
     if demo.success:
         demo.frames = _stack(columns)
     return demo

@@ -10,8 +10,6 @@ import hashlib
 import random
 import sys
 import time
-import traceback
-import zlib
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -21,13 +19,19 @@ import numpy as np
 from rynn.constants import ACTION_DIM, TASK, VIEWS
 from rynn.eval.policies import CHUNK_COUNTER_ATTR, LATENCY_PARTS_ATTR, SEED_METHOD, Policy
 from rynn.eval.video import write_video
+from rynn.sim.rollout import (  # noqa: F401 - the failure reasons and seeds, re-exported for eval's users
+    FAIL_NONFINITE,
+    FAIL_TERMINATED,
+    FAIL_TIMEOUT,
+    FAIL_UNSTABLE,
+    SEED_MASK,
+    episode_seed,
+    exception_reason,
+    physics_warnings,
+    StepOutcome,
+    run_steps,
+)
 
-# Failure reasons other than exceptions.
-FAIL_TIMEOUT = "timeout: max_steps reached without success"
-FAIL_NONFINITE = "physics: non-finite state"
-FAIL_TERMINATED = "terminated without success"
-FAIL_UNSTABLE = "physics: MuJoCo reported an unstable simulation (bad qpos/qvel/qacc) and reset it"
-SEED_MASK = 2**31 - 1
 LATENCY_DTYPE = np.float32  # per-call policy timings of an episode
 
 
@@ -77,12 +81,6 @@ class EpisodeResult:
         }
 
 
-def episode_seed(seed: int, suite: str, task: int, init_state: int) -> int:
-    """A 31-bit seed that depends only on (run seed, suite, task, init state), never on the worker."""
-    sequence = np.random.SeedSequence([seed, zlib.crc32(suite.encode()), task, init_state])
-    return int(sequence.generate_state(1)[0]) & SEED_MASK
-
-
 def seed_everything(seed: int, policy: Policy) -> None:
     """Seed the global RNGs a policy might draw from (random, numpy, torch if loaded) and the policy's own."""
     random.seed(seed)
@@ -113,38 +111,21 @@ def video_frame(obs: dict[str, Any]) -> np.ndarray:
     return np.concatenate([obs[view] for view in VIEWS if view in obs], axis=1)
 
 
-def physics_warnings(env: gym.Env) -> np.ndarray | None:
-    """Counts of MuJoCo's instability warnings (bad qpos / qvel / qacc) of a MuJoCo env; None for other envs.
-
-    MuJoCo resets the simulation when it blows up, so the state stays finite: these counters are the only trace.
-    """
-    warnings = getattr(getattr(env.unwrapped, "data", None), "warning", None)
-    if warnings is None:
-        return None
-    import mujoco  # only for envs that carry MuJoCo data
-
-    kinds = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
-    return np.array([warnings[int(kind)].number for kind in kinds])
-
-
-def exception_reason(exc: BaseException) -> str:
-    """'exception: Type: message (at file:line in function)' from the innermost frame of the traceback."""
-    frames = traceback.extract_tb(exc.__traceback__)
-    where = f" (at {frames[-1].filename}:{frames[-1].lineno} in {frames[-1].name})" if frames else ""
-    return f"exception: {type(exc).__name__}: {exc}{where}"
-
-
 class _Rollout:
     """Mutable state of one running episode."""
 
     def __init__(self, record_video: bool) -> None:
-        self.steps = 0
+        self.outcome = StepOutcome()  # filled by the step loop as it goes: the steps taken survive an exception
         self.success = False
         self.failure: str | None = None
         self.hasher = hashlib.sha256()
         self.frames: list[np.ndarray] | None = [] if record_video else None
         self.action_latencies: list[float] = []
         self.chunk_latencies: list[float] = []
+
+    @property
+    def steps(self) -> int:
+        return self.outcome.steps
 
     def timed_action(self, policy: Policy, observation: dict[str, Any]) -> np.ndarray:
         """Call the policy, timing the call (as a chunk call too when the chunk counter moved)."""
@@ -158,30 +139,20 @@ class _Rollout:
         return check_action(action)
 
     def loop(self, env: gym.Env, policy: Policy, obs: dict[str, Any], instruction: str) -> None:
-        """Step until success, termination, truncation, a non-finite state or an unstable simulation."""
-        baseline = physics_warnings(env)
-        while True:
+        """Step until the episode ends (rynn.sim.rollout.run_steps), filming and hashing every action."""
+
+        def on_step(seen: dict[str, Any], action: np.ndarray) -> None:
             if self.frames is not None:
-                self.frames.append(video_frame(obs))
-            action = self.timed_action(policy, {**obs, TASK: instruction})
+                self.frames.append(video_frame(seen))
             self.hasher.update(action.tobytes())
-            obs, _reward, terminated, truncated, info = env.step(action)
-            self.steps += 1
-            state = np.asarray(obs["state"])
-            if not np.all(np.isfinite(state)):
-                self.failure = FAIL_NONFINITE
-                return
-            if baseline is not None and np.any(physics_warnings(env) > baseline):
-                self.failure = FAIL_UNSTABLE
-                return
-            if terminated or truncated or info.get("is_success", False):
-                if self.frames is not None:
-                    self.frames.append(video_frame(obs))  # the final frame shows how it ended
-                self.hasher.update(state.tobytes())
-                self.success = bool(info.get("is_success", False))
-                if not self.success:
-                    self.failure = FAIL_TIMEOUT if truncated else FAIL_TERMINATED
-                return
+
+        outcome = run_steps(env, lambda o: self.timed_action(policy, {**o, TASK: instruction}), obs,
+                            on_step=on_step, outcome=self.outcome)
+        self.success, self.failure = outcome.success, outcome.failure
+        if outcome.ended_by_env:
+            if self.frames is not None:
+                self.frames.append(video_frame(outcome.obs))  # the final frame shows how it ended
+            self.hasher.update(np.asarray(outcome.obs["state"]).tobytes())
 
 
 def run_episode(env: gym.Env, policy: Policy, spec: EpisodeSpec, seed: int) -> EpisodeResult:

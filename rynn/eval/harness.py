@@ -28,7 +28,8 @@ from typing import TYPE_CHECKING
 import gymnasium as gym
 from tqdm.auto import tqdm
 
-from rynn.eval.episode import EpisodeResult, EpisodeSpec, episode_seed, exception_reason, run_episode
+from rynn.eval.episode import EpisodeResult, EpisodeSpec, run_episode
+from rynn.sim.rollout import episode_seed, exception_reason
 from rynn.eval.policies import Policy, PolicyFactory
 from rynn.constants import DEFAULT_IMAGE_SIZE
 

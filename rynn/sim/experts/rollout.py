@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 
 from rynn.sim.experts import make_expert
+from rynn.sim.rollout import run_steps
 
 
 @dataclass(frozen=True)
@@ -21,10 +22,7 @@ class ExpertEpisode:
 def run_expert(env: gym.Env, init_state: int, seed: int = 0) -> ExpertEpisode:
     """Run the expert of `env`'s task from `init_state` until success or truncation."""
     expert = make_expert(env)
-    obs, info = env.reset(seed=seed, options={"init_state": init_state})
+    obs, _info = env.reset(seed=seed, options={"init_state": init_state})
     expert.reset()
-    steps, done = 0, False
-    while not done:
-        obs, _, terminated, truncated, info = env.step(expert.select_action(obs))
-        steps, done = steps + 1, terminated or truncated
-    return ExpertEpisode(init_state, bool(info["is_success"]), steps)
+    outcome = run_steps(env, expert.select_action, obs)
+    return ExpertEpisode(init_state, outcome.success, outcome.steps)
