@@ -25,11 +25,7 @@ LAYERS = [
     {"rynn.testing"},  # helpers for tests and benchmarks: may use anything
 ]
 # (importing module, imported unit): upward imports that remain, and what removes them.
-KNOWN = {
-    # the recorder shares the step loop with evaluation (rynn.sim.rollout) but still takes eval's worker pool
-    # helpers and policy factories: moving the pool below both (the seams issue's item 2) removes this
-    ("rynn.data.record", "rynn.eval"),
-}
+KNOWN: set[tuple[str, str]] = set()  # none left: add one only with what removes it
 
 
 def unit(module: str) -> str:

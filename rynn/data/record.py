@@ -12,11 +12,8 @@ from __future__ import annotations
 
 import logging
 import shutil
-from collections import deque
-from collections.abc import Iterator, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -34,9 +31,17 @@ from rynn.data.record_progress import (
     commit,
     rollback,
 )
-from rynn.eval.harness import EnvFactory, SimEnvFactory, exit_with_parent
-from rynn.eval.policies import BuiltinPolicyFactory, PolicyFactory
-from rynn.sim.rollout import StepOutcome, episode_seed, exception_reason, run_steps
+from rynn.sim.pool import FAIL_WORKER_DIED, ordered_map
+from rynn.sim.rollout import EnvFactory, SimEnvFactory, StepOutcome, episode_seed, exception_reason, run_steps
+
+ExpertFactory = Callable[[Any], Any]  # picklable env -> expert with reset() and select_action(obs)
+
+
+def scripted_expert(env: Any) -> Any:
+    """The default expert factory: the suite's scripted expert (imported in the worker, after MUJOCO_GL is set)."""
+    from rynn.sim.experts import make_expert
+
+    return make_expert(env)
 
 log = logging.getLogger(__name__)
 
@@ -236,7 +241,7 @@ def rollout_demo(env: Any, expert: Any, suite: str, task: int, init_state: int, 
 class DemoRunner:
     """Rolls demos out one after another, keeping the env and expert while the (suite, task) stays the same."""
 
-    def __init__(self, env_factory: EnvFactory, expert_factory: PolicyFactory, seed: int,
+    def __init__(self, env_factory: EnvFactory, expert_factory: ExpertFactory, seed: int,
                  action_noise: ActionNoise = ActionNoise()) -> None:
         self.env_factory, self.expert_factory, self.seed = env_factory, expert_factory, seed
         self.action_noise = action_noise
@@ -255,39 +260,19 @@ class DemoRunner:
         return rollout_demo(self._env, self._expert, suite, task, init_state, self.seed, self.action_noise)
 
 
-_RUNNER: DemoRunner | None = None
-
-
-def _init_worker(env_factory: EnvFactory, expert_factory: PolicyFactory, seed: int,
-                 action_noise: ActionNoise) -> None:
-    global _RUNNER
-    _RUNNER = DemoRunner(env_factory, expert_factory, seed, action_noise)
-    exit_with_parent()
-
-
-def _worker_rollout(item: tuple[str, int, int]) -> Demo:
-    assert _RUNNER is not None, "worker used before _init_worker"
-    return _RUNNER(item)
-
-
 def iter_demos(items: Sequence[tuple[str, int, int]], runner: DemoRunner, workers: int) -> Iterator[Demo]:
-    """Demos in the order of `items`; with workers > 1 at most 2 per worker are in flight (bounded memory)."""
+    """Demos in the order of `items`; with workers > 1 at most 2 per worker are in flight or waiting (bounded
+    memory: a demo holds its frames), on rynn.sim.pool's pool. A demo whose worker dies twice is not saved."""
     if workers == 1:
         yield from map(runner, items)
         return
-    context = get_context("spawn")
-    initargs = (runner.env_factory, runner.expert_factory, runner.seed, runner.action_noise)
-    pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker, initargs=initargs)
-    pending: deque[Future] = deque()
-    try:
-        for item in items:
-            pending.append(pool.submit(_worker_rollout, item))
-            if len(pending) >= 2 * workers:
-                yield pending.popleft().result()
-        while pending:
-            yield pending.popleft().result()
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)  # one call: see rynn.eval.harness._run_pool
+    yield from ordered_map(items, runner, workers, on_death=lambda item: _lost(item), per_worker=2,
+                           max_pending=2 * workers)
+
+
+def _lost(item: tuple[str, int, int]) -> Demo:
+    suite, task, init_state = item
+    return Demo(suite, task, init_state, "", success=False, steps=0, failure=FAIL_WORKER_DIED)
 
 
 def _open_dataset(config: RecordConfig) -> tuple[Any, Progress]:
@@ -335,7 +320,7 @@ def _write_demo(dataset: Any, demo: Demo) -> None:
 
 def resolve_plan(config: RecordConfig) -> dict[str, list[int]]:
     """{suite: task ids} of the recording, validated against the suite ('all' records every suite)."""
-    from rynn.eval.evaluate import check_episodes, resolve_suites
+    from rynn.sim.plan import check_episodes, resolve_suites
 
     check_episodes(config.episodes_per_task)
     return resolve_suites(config.suite, config.tasks)
@@ -344,7 +329,7 @@ def resolve_plan(config: RecordConfig) -> dict[str, list[int]]:
 def record(
     config: RecordConfig,
     env_factory: EnvFactory | None = None,
-    expert_factory: PolicyFactory | None = None,
+    expert_factory: ExpertFactory | None = None,
     plan: dict[str, list[int]] | None = None,
     progress_bar: bool = True,
 ) -> dict[str, Any]:
@@ -356,7 +341,7 @@ def record(
         raise ValueError(f"--perturb needs an env factory that applies {perturbation}, got {env_factory!r}")
     env_factory = env_factory or SimEnvFactory(config.image_size, object_state=config.object_state,
                                                perturbation=perturbation)
-    runner = DemoRunner(env_factory, expert_factory or BuiltinPolicyFactory("expert"), config.seed, config.noise)
+    runner = DemoRunner(env_factory, expert_factory or scripted_expert, config.seed, config.noise)
     dataset, progress = _open_dataset(config)
     items = [(s, t, i) for s, tasks in plan.items() for t in tasks for i in range(config.episodes_per_task)
              if Progress.key(s, t, i) not in progress.done]

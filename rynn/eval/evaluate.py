@@ -15,8 +15,8 @@ from rynn.eval.harness import EnvFactory, SimEnvFactory, run_episodes
 from rynn.eval.policies import BUILTIN_POLICIES, PolicyFactory, resolve_policy
 from rynn.eval.report import VIDEOS_DIR, markdown_table, summarize, write_reports
 from rynn.eval.robustness import robustness_summary
+from rynn.sim.plan import ALL_SUITES, check_episodes, resolve_suites  # noqa: F401 - re-exported
 
-ALL_SUITES = "all"
 
 
 @dataclass
@@ -91,25 +91,6 @@ def with_refiner(factory: PolicyFactory, config: EvalConfig) -> PolicyFactory:
     return refined_factory(factory, config.refiner, str(device))
 
 
-def resolve_suites(suite: str, tasks: Sequence[int] | None) -> dict[str, list[int]]:
-    """{suite: task ids} for `--suite` (a name or 'all') and `--tasks`; errors list the valid names and ids."""
-    from rynn.sim import list_suites, load_suite
-
-    valid = list(list_suites())
-    if suite != ALL_SUITES and suite not in valid:
-        raise ValueError(f"unknown suite {suite!r}; expected one of {valid + [ALL_SUITES]}")
-    names = valid if suite == ALL_SUITES else [suite]
-    plan: dict[str, list[int]] = {}
-    for name in names:
-        n_tasks = len(load_suite(name).tasks)
-        chosen = list(range(n_tasks)) if tasks is None else list(tasks)
-        bad = [t for t in chosen if not 0 <= t < n_tasks]
-        if bad:
-            raise ValueError(f"unknown task id(s) {bad} for suite {name!r}; valid ids are 0..{n_tasks - 1}")
-        plan[name] = chosen
-    return plan
-
-
 def task_names(plan: dict[str, list[int]]) -> dict[tuple[str, int], str]:
     """The name of every planned task, for the report."""
     from rynn.sim import load_suite
@@ -132,17 +113,6 @@ def plan_episodes(plan: dict[str, list[int]], episodes: int, video: int, out: Pa
                 path = out / VIDEOS_DIR / f"{_slug(suite)}_task{task:02d}_init{init:02d}.mp4" if i < video else None
                 specs.append(EpisodeSpec(suite, task, init, None if path is None else str(path)))
     return specs
-
-
-def check_episodes(episodes: int, first_init_state: int = 0) -> None:
-    """Every episode needs its own fixed init state."""
-    from rynn.sim import NUM_INIT_STATES
-
-    if first_init_state == 0 and episodes > NUM_INIT_STATES:
-        raise ValueError(f"expected --episodes <= {NUM_INIT_STATES} (one per fixed init state), got {episodes}")
-    if first_init_state + episodes > NUM_INIT_STATES:
-        raise ValueError(f"expected --first-init-state + --episodes <= {NUM_INIT_STATES} (one per fixed init state), "
-                         f"got {first_init_state} + {episodes}")
 
 
 def render_size(asked: int | None, trained: int | None, policy: str) -> int:

@@ -17,10 +17,15 @@ import traceback
 import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
+
+from rynn.constants import DEFAULT_IMAGE_SIZE
+
+if TYPE_CHECKING:
+    from rynn.sim.perturb import Perturbation
 
 # How an episode that did not succeed ended (exceptions: `exception_reason`).
 FAIL_TIMEOUT = "timeout: max_steps reached without success"
@@ -28,6 +33,26 @@ FAIL_NONFINITE = "physics: non-finite state"
 FAIL_TERMINATED = "terminated without success"
 FAIL_UNSTABLE = "physics: MuJoCo reported an unstable simulation (bad qpos/qvel/qacc) and reset it"
 SEED_MASK = 2**31 - 1
+
+EnvFactory = Callable[[str, int], gym.Env]
+
+
+@dataclass(frozen=True)
+class SimEnvFactory:
+    """Picklable `factory(suite, task) -> env` over `rynn.sim.make_env` (render=False: state-only observations)."""
+
+    image_size: int = DEFAULT_IMAGE_SIZE
+    render: bool = True
+    object_state: bool = False  # the diagnostic state with every object's position (rynn.sim.env.RynnEnv)
+    perturbation: Perturbation | None = None  # applied at every reset (rynn.sim.perturb); a frozen dataclass pickles
+
+    def __call__(self, suite: str, task: int) -> gym.Env:
+        from rynn.sim import make_env  # imported in the worker, after MUJOCO_GL is set
+
+        extra = {"object_state": True} if self.object_state else {}
+        if self.perturbation is not None:
+            extra["perturbation"] = self.perturbation
+        return make_env(suite, task, image_size=self.image_size, render=self.render, **extra)
 
 
 @dataclass
