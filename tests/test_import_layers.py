@@ -19,7 +19,7 @@ LAYERS = [
     {"rynn.decoding", "rynn.loading", "rynn.runs"},
     {"rynn.policy", "rynn.world_model", "rynn.refine"},
     {"rynn.eval"},
-    {"rynn.imagination", "rynn.integrations"},
+    {"rynn.integrations"},
     {"rynn.train", "rynn.training", "rynn.pipeline"},
     {"rynn.cli"},
     {"rynn.testing"},  # helpers for tests and benchmarks: may use anything

@@ -43,7 +43,7 @@ def _main(argv: list[str]) -> int:
     if args.horizon < 1:
         print(f"rynn-imagine: error: expected --horizon >= 1, got {args.horizon}", file=sys.stderr)
         return 2
-    from rynn.imagination import METRICS_JSON, expert_episode, run_imagination
+    from rynn.eval.imagination import METRICS_JSON, expert_episode, run_imagination
     from rynn.world_model import WorldModel
 
     wm = WorldModel.from_pretrained(args.checkpoint, device=args.device)

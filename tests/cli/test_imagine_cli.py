@@ -8,7 +8,7 @@ import imageio.v3 as iio
 import numpy as np
 
 from rynn.cli.imagine import main
-from rynn.imagination import METRICS_JSON, STRIP_PNG, VIDEO_MP4, frame_scores
+from rynn.eval.imagination import METRICS_JSON, STRIP_PNG, VIDEO_MP4, frame_scores
 
 from fixtures.rynn_checkpoint import one_torch_thread, tiny_checkpoint  # noqa: F401
 
