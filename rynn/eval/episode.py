@@ -17,6 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 from rynn.constants import ACTION_DIM, TASK, VIEWS
+from rynn.eval.results_file import EpisodeRecord
 from rynn.eval.policies import CHUNK_COUNTER_ATTR, LATENCY_PARTS_ATTR, SEED_METHOD, Policy
 from rynn.eval.video import write_video
 from rynn.sim.rollout import (  # noqa: F401 - the failure reasons and seeds, re-exported for eval's users
@@ -65,20 +66,11 @@ class EpisodeResult:
     # the policy's named parts per chunk (LATENCY_PARTS_ATTR), e.g. {"base": ..., "refiner": ...}
     latency_parts_s: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
-    def record(self) -> dict[str, Any]:
-        """The JSON record of this episode (timings summarised, not listed)."""
-        return {
-            "suite": self.suite,
-            "task": self.task,
-            "init_state": self.init_state,
-            "seed": self.seed,
-            "success": self.success,
-            "steps": self.steps,
-            "failure": self.failure,
-            "digest": self.digest,
-            "policy_time_s": float(np.sum(self.action_latencies_s, dtype=np.float64)),
-            "wall_time_s": self.wall_time_s,
-        }
+    def record(self) -> EpisodeRecord:
+        """The results.json record of this episode (timings summarised, not listed)."""
+        return EpisodeRecord(self.suite, self.task, self.init_state, self.seed, self.success, self.steps,
+                             self.failure, self.digest, float(np.sum(self.action_latencies_s, dtype=np.float64)),
+                             self.wall_time_s)
 
 
 def seed_everything(seed: int, policy: Policy) -> None:

@@ -21,7 +21,13 @@ from tqdm.auto import tqdm
 from rynn.eval.episode import EpisodeResult, EpisodeSpec, run_episode
 from rynn.eval.policies import Policy, PolicyFactory
 from rynn.sim.pool import FAIL_WORKER_DIED, ordered_map
-from rynn.sim.rollout import EnvFactory, SimEnvFactory, episode_seed, exception_reason  # noqa: F401 - re-exported
+from rynn.sim.rollout import (  # noqa: F401 - EnvFactory and SimEnvFactory re-exported
+    EnvFactory,
+    SimEnvFactory,
+    episode_seed,
+    exception_reason,
+    is_exception,
+)
 
 log = logging.getLogger(__name__)
 
@@ -60,7 +66,7 @@ class EpisodeRunner:
             log.error("%s task %d init %d: %s", spec.suite, spec.task, spec.init_state, reason)
             return _failed(spec, self.seed, reason)
         result = run_episode(env, policy, spec, self.seed)
-        if result.failure and result.failure.startswith("exception"):
+        if is_exception(result.failure):
             log.warning("%s task %d init %d failed: %s", spec.suite, spec.task, spec.init_state, result.failure)
             self.close()  # do not trust a simulator that just raised: rebuild it for the next episode
         return result

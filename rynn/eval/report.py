@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -13,9 +12,9 @@ from matplotlib.figure import Figure
 
 from rynn.eval.episode import EpisodeResult
 from rynn.eval.metrics import latency_summary, wilson_interval
+from rynn.eval.results_file import RESULTS_JSON, EvalResults
 from rynn.eval.robustness import ROBUSTNESS_PNG, plot_robustness, robustness_table
 
-RESULTS_JSON = "results.json"
 RESULTS_MD = "results.md"
 SUCCESS_PNG = "success.png"
 VIDEOS_DIR = "videos"
@@ -155,10 +154,8 @@ def write_reports(out: Path, results: Sequence[EpisodeResult], summary: Mapping[
     """Write results.json (config, summary, one record per episode, and per perturbation factor), results.md and
     success.png into `out`, and robustness.png when the summary has robustness rows."""
     out.mkdir(parents=True, exist_ok=True)
-    payload = {"config": dict(config), "summary": summary, "episodes": [r.record() for r in results]}
-    if perturbed:
-        payload["perturbed_episodes"] = {f: [r.record() for r in rs] for f, rs in perturbed.items()}
-    (out / RESULTS_JSON).write_text(json.dumps(payload, indent=2) + "\n")
+    EvalResults(dict(config), dict(summary), [r.record() for r in results],
+                {f: [r.record() for r in rs] for f, rs in (perturbed or {}).items()}).save(out)
     (out / RESULTS_MD).write_text(markdown_table(summary))
     plot_success(summary, out / SUCCESS_PNG)
     paths = {"json": out / RESULTS_JSON, "markdown": out / RESULTS_MD, "chart": out / SUCCESS_PNG}

@@ -8,6 +8,8 @@ from typing import Any
 
 from matplotlib.figure import Figure
 
+from rynn.eval.results_file import EvalResults, ResultsFileError
+
 REPORT_MD = "report.md"
 LOSS_PNG = "loss_curves.png"
 
@@ -55,10 +57,10 @@ def _first_last(scalars: dict[str, list[tuple[int, float]]], tag: str) -> str:
 
 
 def _eval_section(title: str, folder: Path) -> list[str]:
-    results = folder / "results.json"
-    if not results.is_file():
-        raise FileNotFoundError(f"{title}: expected {results} from the evaluation stage")
-    summary = json.loads(results.read_text())["summary"]
+    try:
+        summary = EvalResults.load(folder).summary
+    except ResultsFileError as exc:
+        raise FileNotFoundError(f"{title}: {exc} (the evaluation stage writes it)") from exc
     table = (folder / "results.md").read_text()
     return [f"### {title}: {100 * summary['success_rate']:.1f}% mean success", "", table, ""]
 

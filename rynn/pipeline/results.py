@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from rynn.eval.metrics import wilson_interval
+from rynn.eval.results_file import RESULTS_JSON, EpisodeRecord, EvalResults
 from rynn.pipeline.report import plot_losses, read_scalars
 
 RESULTS_MD = "results.md"
@@ -37,22 +38,19 @@ def policy_name(policy: str) -> str:
 def eval_rows(folder: Path) -> list[dict[str, Any]]:
     """Pooled success of one rynn-eval folder with a 95% Wilson interval: one row per suite it covers, and a
     pooled `all` row after them when it covers more than one (a `--suite all` evaluation)."""
-    path = folder / "results.json"
-    if not path.is_file():
-        raise FileNotFoundError(f"expected {path} (written by rynn-eval)")
-    data = json.loads(path.read_text())
-    cfg, episodes = data["config"], data["episodes"]
-    suites = list(dict.fromkeys(str(e["suite"]) for e in episodes)) or [str(cfg["suite"])]
-    groups = [(s, [e for e in episodes if str(e["suite"]) == s]) for s in suites]
+    results = EvalResults.load(folder)  # errors name the file and what is missing
+    cfg, episodes = results.config, results.episodes
+    suites = list(dict.fromkeys(e.suite for e in episodes)) or [str(cfg["suite"])]
+    groups = [(s, [e for e in episodes if e.suite == s]) for s in suites]
     if len(groups) > 1:
         groups.append(("all", episodes))
     return [_eval_row(folder.name, cfg, suite, eps) for suite, eps in groups]
 
 
-def _eval_row(name: str, cfg: dict[str, Any], suite: str, episodes: list[dict[str, Any]]) -> dict[str, Any]:
-    n, k = len(episodes), sum(bool(e["success"]) for e in episodes)
+def _eval_row(name: str, cfg: dict[str, Any], suite: str, episodes: list[EpisodeRecord]) -> dict[str, Any]:
+    n, k = len(episodes), sum(e.success for e in episodes)
     low, high = wilson_interval(k, n)
-    inits = sorted({int(e["init_state"]) for e in episodes})
+    inits = sorted({e.init_state for e in episodes})
     options = cfg.get("policy_options", {})
     return {"name": name, "policy": policy_name(cfg["policy"]),
             "mode": options.get("mode", "-"), "suite": suite, "episodes": n, "successes": k,
@@ -101,7 +99,7 @@ def collect(out: Path, scalars: dict[str, dict] | None = None) -> dict[str, list
     """Every eval, training run and imagination set found under `out`; `scalars` (run -> TensorBoard series) is
     filled in when given, so callers that also plot need not parse the event files again."""
     scalars = {} if scalars is None else scalars
-    evals = [r for d in sorted((out / "eval").glob("*")) if (d / "results.json").is_file() for r in eval_rows(d)]
+    evals = [r for d in sorted((out / "eval").glob("*")) if (d / RESULTS_JSON).is_file() for r in eval_rows(d)]
     runs = []
     for d in sorted(out.glob("*")):
         if (d / "tensorboard").is_dir():

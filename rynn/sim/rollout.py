@@ -32,6 +32,7 @@ FAIL_TIMEOUT = "timeout: max_steps reached without success"
 FAIL_NONFINITE = "physics: non-finite state"
 FAIL_TERMINATED = "terminated without success"
 FAIL_UNSTABLE = "physics: MuJoCo reported an unstable simulation (bad qpos/qvel/qacc) and reset it"
+EXCEPTION_PREFIX = "exception: "
 SEED_MASK = 2**31 - 1
 
 EnvFactory = Callable[[str, int], gym.Env]
@@ -80,7 +81,12 @@ def exception_reason(exc: BaseException) -> str:
     """'exception: Type: message (at file:line in function)' from the innermost frame of the traceback."""
     frames = traceback.extract_tb(exc.__traceback__)
     where = f" (at {frames[-1].filename}:{frames[-1].lineno} in {frames[-1].name})" if frames else ""
-    return f"exception: {type(exc).__name__}: {exc}{where}"
+    return f"{EXCEPTION_PREFIX}{type(exc).__name__}: {exc}{where}"
+
+
+def is_exception(failure: str | None) -> bool:
+    """Whether a failure reason is a crash (`exception_reason`), not one of the FAIL_* endings."""
+    return bool(failure) and failure.startswith(EXCEPTION_PREFIX)
 
 
 def physics_warnings(env: gym.Env) -> np.ndarray | None:

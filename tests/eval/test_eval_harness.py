@@ -37,7 +37,7 @@ def test_same_seed_same_results_and_seed_matters():
     b = run_episodes(specs(), RANDOM, make_fake_env, seed=3, progress=False)
     c = run_episodes(specs(), RANDOM, make_fake_env, seed=4, progress=False)
     assert [r.digest for r in a] == [r.digest for r in b]
-    assert [r.record()["steps"] for r in a] == [r.record()["steps"] for r in b]
+    assert [r.record().steps for r in a] == [r.record().steps for r in b]
     assert [r.digest for r in a] != [r.digest for r in c]
     assert len({r.digest for r in a if r.task == 1}) == 2  # different init states, different rollouts
 
@@ -69,8 +69,8 @@ def test_an_episode_keeps_its_timings_in_four_bytes_a_call():
 def test_two_workers_equal_one_worker():
     one = run_episodes(specs(n=3), RANDOM, make_fake_env, seed=5, workers=1, progress=False)
     two = run_episodes(specs(n=3), RANDOM, make_fake_env, seed=5, workers=2, progress=False)
-    assert [r.record() | {"wall_time_s": 0, "policy_time_s": 0} for r in one] == [
-        r.record() | {"wall_time_s": 0, "policy_time_s": 0} for r in two
+    assert [r.record().to_dict() | {"wall_time_s": 0, "policy_time_s": 0} for r in one] == [
+        r.record().to_dict() | {"wall_time_s": 0, "policy_time_s": 0} for r in two
     ]
 
 

@@ -5,6 +5,7 @@ import json
 import pytest
 
 from rynn.eval.metrics import wilson_interval
+from rynn.eval.results_file import EpisodeRecord, EvalResults
 from rynn.pipeline.results import collect, markdown, policy_name, write_results
 from rynn.pipeline.stages import load_pipeline
 
@@ -12,11 +13,11 @@ from rynn.pipeline.stages import load_pipeline
 def write_eval(folder, policy, mode, successes, init0=40, suites=("spatial",)):
     """successes[task][episode]; with several suites, task t belongs to suites[t % len(suites)]."""
     folder.mkdir(parents=True)
-    episodes = [{"suite": suites[t % len(suites)], "task": t, "init_state": init0 + i, "success": bool(s)}
-                for t, row in enumerate(successes) for i, s in enumerate(row)]
+    episodes = [EpisodeRecord(suites[t % len(suites)], t, init0 + i, 0, bool(s), 10, None if s else "timeout", "",
+                              0.0, 0.0) for t, row in enumerate(successes) for i, s in enumerate(row)]
     config = {"policy": policy, "suite": suites[0] if len(suites) == 1 else "all",
               "policy_options": {"mode": mode} if mode else {}}
-    (folder / "results.json").write_text(json.dumps({"config": config, "summary": {}, "episodes": episodes}))
+    EvalResults(config, {}, episodes).save(folder)
 
 
 def write_imagine(folder, imagined, copy_last, ceiling):

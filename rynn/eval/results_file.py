@@ -1,0 +1,97 @@
+"""`results.json`, typed: what rynn-eval writes and what the pipeline's tables and the demo report read.
+
+    results = EvalResults.load(folder)       # errors name the file and what is missing or mistyped
+    results.config["policy"], results.summary["success_rate"], results.episodes[0].success
+
+`config` (the evaluation's settings) and `summary` (per task and suite, latency, robustness rows: rynn.eval.report)
+stay mappings; every episode is an `EpisodeRecord`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+RESULTS_JSON = "results.json"
+
+
+class ResultsFileError(ValueError):
+    """A results.json that is missing, not JSON, or not what rynn-eval writes; the message names the file."""
+
+
+@dataclass(frozen=True)
+class EpisodeRecord:
+    """One evaluated episode as results.json stores it."""
+
+    suite: str
+    task: int
+    init_state: int
+    seed: int
+    success: bool
+    steps: int
+    failure: str | None
+    digest: str  # sha256 prefix of every action taken and the final state: equal digests = identical rollouts
+    policy_time_s: float
+    wall_time_s: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Any, where: str) -> EpisodeRecord:
+        if not isinstance(data, dict):
+            raise ResultsFileError(f"{where}: expected an episode object, got {data!r}")
+        names = [f.name for f in dataclasses.fields(cls)]
+        missing = [n for n in names if n not in data]
+        if missing:
+            raise ResultsFileError(f"{where}: episode lacks {missing}")
+        record = cls(**{n: data[n] for n in names})
+        for name, kind in (("task", int), ("init_state", int), ("steps", int), ("success", bool)):
+            if not isinstance(getattr(record, name), kind):
+                raise ResultsFileError(f"{where}: episode {name} must be {kind.__name__}, got {getattr(record, name)!r}")
+        return record
+
+
+@dataclass
+class EvalResults:
+    """The whole file: settings, summary, the clean episodes and, per perturbation factor, its episodes."""
+
+    config: dict[str, Any]
+    summary: dict[str, Any]
+    episodes: list[EpisodeRecord]
+    perturbed_episodes: dict[str, list[EpisodeRecord]] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        data = {"config": self.config, "summary": self.summary, "episodes": [e.to_dict() for e in self.episodes]}
+        if self.perturbed_episodes:
+            data["perturbed_episodes"] = {f: [e.to_dict() for e in es] for f, es in self.perturbed_episodes.items()}
+        return data
+
+    def save(self, folder: str | Path) -> Path:
+        path = Path(folder) / RESULTS_JSON
+        path.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+        return path
+
+    @classmethod
+    def load(cls, folder: str | Path) -> EvalResults:
+        """The results.json of an evaluation folder (or the file itself)."""
+        path = Path(folder)
+        path = path / RESULTS_JSON if path.is_dir() or not path.suffix else path
+        if not path.is_file():
+            raise ResultsFileError(f"expected {path} (written by rynn-eval)")
+        try:
+            data = json.loads(path.read_text())
+        except json.JSONDecodeError as exc:
+            raise ResultsFileError(f"{path} is not JSON: {exc}") from exc
+        missing = [k for k in ("config", "summary", "episodes") if not isinstance(data, dict) or k not in data]
+        if missing:
+            raise ResultsFileError(f"{path} lacks {missing}: not a rynn-eval results file")
+        if not isinstance(data["episodes"], list):
+            raise ResultsFileError(f"{path}: episodes must be a list, got {type(data['episodes']).__name__}")
+        episodes = [EpisodeRecord.from_dict(e, f"{path} episode {i}") for i, e in enumerate(data["episodes"])]
+        perturbed = {f: [EpisodeRecord.from_dict(e, f"{path} {f} episode {i}") for i, e in enumerate(es)]
+                     for f, es in data.get("perturbed_episodes", {}).items()}
+        return cls(dict(data["config"]), dict(data["summary"]), episodes, perturbed)
