@@ -11,7 +11,8 @@
 # dataset's own statistics rather than ImageNet's, and the learning rate is raised from ACT's 1e-5 (tuned for a
 # pretrained backbone). The policy sizes are the CPU-sized ones below (16M parameters, 11M of them the ResNet).
 # Cost measured on this 2-core machine, 1 torch thread, beside another training job: 64 px images, batch 8,
-# about 1.55 s/step, plus about 25 s of start-up; budget act_steps accordingly (2000 steps ~ 52 min).
+# about 1.55 s/step, plus about 25 s of start-up; budget act_steps accordingly (4000 steps took 99.9 min beside
+# the rynn run of docs/RESULTS.md, section 10).
 # An interrupted training resumes from its last checkpoint (every save_freq steps); one interrupted before its
 # first checkpoint has nothing to resume from: delete {out}/act and {out}/.stages/train_act.json and rerun.
 title: "ACT (LeRobot) on the {suite} suite"
@@ -20,7 +21,7 @@ vars:
   dataset: runs/ladder/data/spatial   # a rynn-record output folder (LeRobotDataset v3)
   suite: spatial
   tasks: "0,1,2,3,4,5,6,7,8,9"
-  act_steps: 2000
+  act_steps: 4000                      # docs/RESULTS.md, section 10: 99.9 min beside rynn's 100.5-min small_long run
   batch_size: 8
   save_freq: 500
   log_freq: 50
