@@ -266,7 +266,7 @@ def iter_demos(items: Sequence[tuple[str, int, int]], runner: DemoRunner, worker
     if workers == 1:
         yield from map(runner, items)
         return
-    yield from ordered_map(items, runner, workers, on_death=lambda item: _lost(item), per_worker=2,
+    yield from ordered_map(items, runner, workers, on_death=_lost, per_worker=2,
                            max_pending=2 * workers)
 
 

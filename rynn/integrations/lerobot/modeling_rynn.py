@@ -65,7 +65,8 @@ class RynnPolicy(PreTrainedPolicy):
     @classmethod
     def from_pretrained(cls, pretrained_name_or_path: str | Path, *, config: RynnConfig | None = None,
                         **kwargs: Any) -> RynnPolicy:
-        """The policy of a folder written by export_for_lerobot (its config.json names the rynn checkpoint)."""
+        """The policy of a `<checkpoint>/lerobot` folder, written at save time or by export_for_lerobot (its
+        config.json names the rynn checkpoint)."""
         folder = Path(pretrained_name_or_path)
         if not folder.is_dir():
             raise FileNotFoundError(f"{folder} is not a folder: rynn policies load from a local folder written by "
@@ -99,8 +100,9 @@ class RynnPolicy(PreTrainedPolicy):
         raise NotImplementedError(NOT_TRAINABLE)
 
     def _save_pretrained(self, save_directory: Path) -> None:
-        raise NotImplementedError("a rynn policy is saved by rynn-train; export it for LeRobot with "
-                                  "rynn.integrations.lerobot.export_for_lerobot")
+        raise NotImplementedError("a rynn policy is saved by rynn-train, which writes LeRobot's files into every "
+                                  "checkpoint (<checkpoint>/lerobot); for an older checkpoint, run "
+                                  "python -m rynn.integrations.lerobot.export CHECKPOINT")
 
 
 class RynnExpertPolicy(PreTrainedPolicy):

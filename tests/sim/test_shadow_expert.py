@@ -1,0 +1,34 @@
+"""benchmarks/shadow_expert.py: the expert shadowing itself agrees with itself and grasps within tolerance, and a
+policy that only moves sideways shows a large approach error and never closes."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+
+import rynn.sim as rs
+from rynn.sim.experts import make_expert
+
+SPEC = importlib.util.spec_from_file_location("shadow_expert", Path(__file__).parents[2] / "benchmarks" / "shadow_expert.py")
+shadow_expert = importlib.util.module_from_spec(SPEC)
+SPEC.loader.exec_module(shadow_expert)
+
+
+class Sideways:
+    def reset(self):
+        pass
+
+    def select_action(self, obs):
+        return np.array([1.0, 0, 0, 0, 0, 0, -1.0], np.float32)
+
+
+def test_the_expert_as_its_own_policy_and_a_bad_policy():
+    env = rs.make_env("spatial", 0, image_size=32, render=False)
+    row = shadow_expert.shadow_episode(env, make_expert(env), 0)
+    assert row["success"] and row["closed"]
+    assert max(row["approach_error"]) < 0.05 and row["grasp_offset_cm"] < shadow_expert.GRASP_CM
+    bad = shadow_expert.shadow_episode(env, Sideways(), 0)
+    assert not bad["success"] and not bad["closed"] and max(bad["approach_error"]) > 0.5
+    env.close()
