@@ -158,6 +158,16 @@ stages:
           "train.save_every=250", "model.history=1", "data.wm_ratio=0.2", "model.backbone.hidden_size=128",
           "model.backbone.intermediate_size=344", "data.group_by_kind=true"]
     outputs: ["{out}/small_long/checkpoints/last"]
+  # Section 11, recoveries at the epochs budget: small_long plus the translation-only DART demos (record_dart_xyz),
+  # the same {steps_long} steps, so the clean frames are seen about twice and the DART frames once or twice
+  #   rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz
+  - name: train_small_dart_xyz
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=small_dart_xyz,
+          "out_dir={out}", "data.datasets=[{out}/data/{suite},{out}/data/{suite}_dart_xyz]",
+          "data.tokenizers={out}/tokenizers", "data.cache_dir={out}/cache", "train.steps={steps_long}",
+          "train.eval_every=250", "train.save_every=250", "model.history=1", "data.wm_ratio=0.2",
+          "model.backbone.hidden_size=128", "model.backbone.intermediate_size=344", "data.group_by_kind=true"]
+    outputs: ["{out}/small_dart_xyz/checkpoints/last"]
   # Lever 6, a diagnostic and never a result: h1_wm with every object's position appended to the state tokens
   # (rynn-record --object-state; the bins refitted on that state, the VQ and text model the ladder's). If it does
   # not approach the state-based MLP's 94%, the model or the training is at fault too, not only perception.
@@ -185,7 +195,7 @@ stages:
     outputs: ["{out}/eval/{name}/results.json"]
   - name: "eval_{run}_{mode}"
     foreach: [{run: [v1, v1_img, h1, h1_wm, dart, dart_fg, dart_xyz, small, diag_objects, small_grouped, small_value,
-                    small_long],
+                    small_long, small_dart_xyz],
                mode: [continuous, discrete]}]
     run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, "{mode}", --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",

@@ -160,6 +160,9 @@ def test_ladder_rungs_differ_in_their_lever():
     assert sorted(set(runs["small_long"]) ^ set(runs["small_grouped"])) == [  # epochs: the same run, longer
         "name=small_grouped", "name=small_long", "train.eval_every=200", "train.eval_every=250",
         "train.save_every=200", "train.save_every=250", "train.steps=2350", "train.steps=4500"]
+    assert sorted(set(runs["small_dart_xyz"]) ^ set(runs["small_long"])) == [  # the DART-xyz demos at that budget
+        "data.datasets=[runs/ladder/data/spatial,runs/ladder/data/spatial_dart_xyz]",
+        "data.datasets=[runs/ladder/data/spatial]", "name=small_dart_xyz", "name=small_long"]
     assert p.stages[-1].builtin == "results"
 
 
