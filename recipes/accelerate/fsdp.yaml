@@ -2,6 +2,8 @@
 #   accelerate launch --config_file recipes/accelerate/fsdp.yaml --num_processes N -m rynn.train RECIPE
 # Decoder blocks are wrapped automatically (the model lists them in _no_split_modules). Checkpoints gather a
 # full model.safetensors on the main process; the resumable training state is saved sharded.
+# (training_state/pytorch_model_fsdp_0/ and optimizer_0/: one __<rank>_0.distcp file per process.)
+# recipes/accelerate/fsdp-cpu.yaml runs the same path on CPU (gloo), without a GPU (docs/TRAINING.md).
 compute_environment: LOCAL_MACHINE
 distributed_type: FSDP
 mixed_precision: bf16

@@ -8,6 +8,7 @@ logging, evaluating on held-out episodes and checkpointing on schedule; Ctrl-C o
 from __future__ import annotations
 
 import math
+import os
 import signal
 import threading
 import time
@@ -18,8 +19,9 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from accelerate import Accelerator
-from accelerate.utils import set_seed
+from accelerate import Accelerator, PartialState
+from accelerate.utils import DistributedType, FullyShardedDataParallelPlugin, set_seed
+from accelerate.utils.imports import get_torch_accelerator_backend
 from tqdm.auto import tqdm
 from transformers import get_cosine_with_min_lr_schedule_with_warmup
 
@@ -47,6 +49,38 @@ def build_optimizer(model: torch.nn.Module, cfg: TrainConfig) -> torch.optim.Opt
     return torch.optim.AdamW(groups, lr=cfg.lr, betas=cfg.betas, fused=cfg.fused_adamw)
 
 
+def make_accelerator(recipe: Recipe) -> Accelerator:
+    """The run's Accelerator, from the launch environment; an FSDP launch on a machine without a GPU is made FSDP.
+
+    accelerate (1.16) turns FSDP on only for GPU-like devices: under `accelerate launch` with an FSDP config on a
+    CPU-only machine every process finds no accelerator, becomes a one-process run (DistributedType.NO) and trains
+    alone, all of them writing the same run folder (`use_cpu: true` in the config does not reach the processes of
+    an FSDP launch). Here such a launch gets a gloo process group (cpu=True, accelerate's MULTI_CPU setup) and then
+    the FSDP plugin the launcher described, so the model is sharded and the training state saved sharded.
+    """
+    cfg = recipe.train
+    kwargs = {} if cfg.mixed_precision is None else {"mixed_precision": cfg.mixed_precision}
+    kwargs.update(log_with="tensorboard", project_dir=str(recipe.run_dir))
+    if not _fsdp_launch_without_accelerator():
+        return Accelerator(**kwargs)
+    plugin = FullyShardedDataParallelPlugin()  # from the launcher's FSDP_* variables (the config's fsdp_config)
+    acc = Accelerator(cpu=True, fsdp_plugin=plugin, **kwargs)
+    if acc.mixed_precision == "fp16":  # accelerate built a non-FSDP gradient scaler before the switch below
+        raise ValueError("FSDP on CPU supports mixed_precision 'no' or 'bf16', not 'fp16'")
+    if acc.mixed_precision != "no":
+        plugin.set_mixed_precision(acc.mixed_precision)
+    acc.state.fsdp_plugin = plugin
+    acc.state.distributed_type = PartialState._shared_state["distributed_type"] = DistributedType.FSDP
+    return acc
+
+
+def _fsdp_launch_without_accelerator() -> bool:
+    """Several processes launched with an FSDP config (accelerate sets ACCELERATE_USE_FSDP) and no GPU here."""
+    return (os.environ.get("ACCELERATE_USE_FSDP", "false").lower() == "true"
+            and int(os.environ.get("WORLD_SIZE", "1")) > 1
+            and get_torch_accelerator_backend()[0] is None)
+
+
 @dataclass
 class Run:
     """Everything a training loop touches, built once by `setup`."""
@@ -63,8 +97,7 @@ class Run:
 def setup(recipe: Recipe) -> Run:
     """Accelerator, tokenizers and data, model, optimizer and schedule; restores the last checkpoint if any."""
     cfg = recipe.train
-    kwargs = {} if cfg.mixed_precision is None else {"mixed_precision": cfg.mixed_precision}
-    acc = Accelerator(log_with="tensorboard", project_dir=str(recipe.run_dir), **kwargs)
+    acc = make_accelerator(recipe)
     set_seed(cfg.seed)
     data = build_training_data(recipe.data, recipe.model, cfg.seed, acc)
     recipe.model = recipe.model.with_vocab(len(data.tokenizers.vocab), data.tokenizers.fingerprint())
