@@ -7,11 +7,14 @@ import argparse
 import signal
 import sys
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from rynn.cli._startup import run_cli, start
+
+if TYPE_CHECKING:
+    from rynn.sim.pool import PoolBackend
 
 
 def int_list(what: str):
@@ -30,6 +33,22 @@ parse_tasks = int_list("task ids like 0,3")
 def sigterm_to_interrupt(signum: int, frame: object) -> None:
     """Signal handler: treat SIGTERM like Ctrl-C, so that workers are stopped and partial work is handled."""
     raise KeyboardInterrupt(f"signal {signum}")
+
+
+def add_backend_args(p: argparse.ArgumentParser) -> None:
+    """--backend and --address, shared by rynn-eval and rynn-record (rynn.sim.pool.PoolBackend)."""
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="where the workers run: local spawned processes, or Ray actors (pip install 'rynn[ray]')")
+    p.add_argument("--address", default=None,
+                   help="with --backend ray: the cluster to join (auto, or host:port); default: Ray's (RAY_ADDRESS, "
+                        "a cluster `ray start` made here, else a new local instance)")
+
+
+def pool_backend(args: argparse.Namespace) -> PoolBackend:
+    """The pool backend of --backend and --address; a missing Ray is a one-line error here, before any work."""
+    from rynn.sim.pool import PoolBackend  # after start(): rynn.sim imports mujoco
+
+    return PoolBackend(args.backend, args.address)
 
 
 def parse_option(text: str) -> tuple[str, Any]:
@@ -51,7 +70,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--first-init-state", type=int, default=0,
                    help="init state of each task's first episode (e.g. past those a dataset was recorded from)")
     p.add_argument("--seed", type=int, default=7)
-    p.add_argument("--workers", type=int, default=1, help="spawned worker processes")
+    p.add_argument("--workers", type=int, default=1, help="spawned worker processes (Ray actors with --backend ray)")
+    add_backend_args(p)
     p.add_argument("--video", type=int, default=0, help="film the first N episodes of every task (mp4)")
     p.add_argument("--image-size", type=int, default=None,
                    help="render size (default: the size a checkpoint was trained on; 128 for the built-ins)")
@@ -80,7 +100,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _main(argv: list[str]) -> int:
     start()  # before anything imports mujoco
     args = build_parser().parse_args(argv)
+    backend = pool_backend(args)
     from rynn.eval.evaluate import EvalConfig, evaluate
+    from rynn.sim.pool import use_backend
 
     signal.signal(signal.SIGTERM, sigterm_to_interrupt)  # stop the workers cleanly, as on Ctrl-C
 
@@ -93,7 +115,8 @@ def _main(argv: list[str]) -> int:
         policy_options=options, render=args.render, perturb=args.perturb, level=args.level,
         refiner=args.refiner,
     )
-    evaluate(config, progress=not args.quiet)
+    with use_backend(backend):
+        evaluate(config, progress=not args.quiet)
     print(f"reports written to {args.out}")
     return 0
 

@@ -10,7 +10,7 @@ import sys
 from collections.abc import Sequence
 
 from rynn.cli._startup import run_cli, start
-from rynn.cli.eval import int_list, parse_tasks, sigterm_to_interrupt
+from rynn.cli.eval import add_backend_args, int_list, parse_tasks, pool_backend, sigterm_to_interrupt
 from rynn.constants import DEFAULT_IMAGE_SIZE
 
 
@@ -23,7 +23,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--image-size", type=int, default=DEFAULT_IMAGE_SIZE)
     p.add_argument("--out", required=True, help="dataset root (must not exist unless --resume)")
     p.add_argument("--videos", action="store_true", help="store cameras as mp4 video instead of images")
-    p.add_argument("--workers", type=int, default=1, help="spawned rollout processes (the parent writes)")
+    p.add_argument("--workers", type=int, default=1,
+                   help="spawned rollout processes, or Ray actors with --backend ray (the parent writes)")
+    add_backend_args(p)
     p.add_argument("--resume", action="store_true", help="continue an interrupted recording in --out")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--commit-every", type=int, default=10,
@@ -55,9 +57,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _main(argv: list[str]) -> int:
     start()  # before anything imports mujoco
     args = build_parser().parse_args(argv)
+    backend = pool_backend(args)
     # One `datasets` bar per episode write would drown ours; lerobot re-enables them unless this is set at import.
     os.environ.setdefault("HF_DATASETS_DISABLE_PROGRESS_BARS", "1")
     from rynn.data.record import RecordConfig, record
+    from rynn.sim.pool import use_backend
 
     signal.signal(signal.SIGTERM, sigterm_to_interrupt)  # finalize what was saved, as on Ctrl-C
     config = RecordConfig(
@@ -67,7 +71,8 @@ def _main(argv: list[str]) -> int:
         action_noise=args.action_noise, object_state=args.object_state, perturb=args.perturb, level=args.level,
         **({} if args.action_noise_dims is None else {"action_noise_dims": args.action_noise_dims}),
     )
-    summary = record(config, progress_bar=not args.quiet)
+    with use_backend(backend):
+        summary = record(config, progress_bar=not args.quiet)
     print(json.dumps({k: v for k, v in summary.items() if k != "tasks"}))
     for task, counts in summary["tasks"].items():
         print(f"{task}: saved {counts['saved']}/{counts['attempted']} demos, {counts['frames']} frames, "

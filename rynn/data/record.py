@@ -2,8 +2,8 @@
 
 Episode i of a task starts from the task's init state i. Only successful demonstrations are kept, and no-op steps
 (no motion and the gripper command unchanged) are dropped, as in LIBERO's regenerated datasets. Rollouts run in
-spawned worker processes (a process forked after its parent rendered with EGL hangs); the parent alone writes, in
-a fixed order, so the dataset does not depend on the number of workers. Crash safety: see `record_progress`.
+spawned worker processes (a process forked after its parent rendered with EGL hangs), or on Ray actors (`--backend
+ray`); the parent alone writes, in a fixed order, so the dataset does not depend on the number of workers. Crash safety: see `record_progress`.
 With `perturb` every demo's env applies those perturbation factors (rynn.sim.perturb) at the given level, seeded by
 the recording's seed; the perturbation is part of the settings a `--resume` must repeat.
 """
@@ -31,7 +31,7 @@ from rynn.data.record_progress import (
     commit,
     rollback,
 )
-from rynn.sim.pool import FAIL_WORKER_DIED, ordered_map
+from rynn.sim.pool import FAIL_WORKER_DIED, PoolBackend, current_backend, ordered_map
 from rynn.sim.rollout import EnvFactory, SimEnvFactory, StepOutcome, episode_seed, exception_reason, run_steps
 
 ExpertFactory = Callable[[Any], Any]  # picklable env -> expert with reset() and select_action(obs)
@@ -260,14 +260,17 @@ class DemoRunner:
         return rollout_demo(self._env, self._expert, suite, task, init_state, self.seed, self.action_noise)
 
 
-def iter_demos(items: Sequence[tuple[str, int, int]], runner: DemoRunner, workers: int) -> Iterator[Demo]:
-    """Demos in the order of `items`; with workers > 1 at most 2 per worker are in flight or waiting (bounded
-    memory: a demo holds its frames), on rynn.sim.pool's pool. A demo whose worker dies twice is not saved."""
-    if workers == 1:
+def iter_demos(items: Sequence[tuple[str, int, int]], runner: DemoRunner, workers: int,
+               backend: PoolBackend | None = None) -> Iterator[Demo]:
+    """Demos in the order of `items`; with workers > 1 (or Ray actors: `backend`, default rynn.sim.pool's
+    current_backend()) at most 2 per worker are in flight or waiting (bounded memory: a demo holds its frames), on
+    rynn.sim.pool's pool. A demo whose worker dies twice is not saved."""
+    backend = backend or current_backend()
+    if workers == 1 and not backend.remote:
         yield from map(runner, items)
         return
     yield from ordered_map(items, runner, workers, on_death=_lost, per_worker=2,
-                           max_pending=2 * workers)
+                           max_pending=2 * workers, backend=backend)
 
 
 def _lost(item: tuple[str, int, int]) -> Demo:

@@ -5,7 +5,8 @@ Each worker keeps one environment (and the policy built for it) alive while cons
 Results come back in the order of the specs, whatever the number of workers, so a run is reproducible.
 
 The pool is rynn.sim.pool's, shared with the recorder: a worker that dies (a segfault, an out-of-memory kill) costs
-only the episode that kills its worker twice, reported as FAIL_WORKER_DIED; every other episode runs normally.
+only the episode that kills its worker twice, reported as FAIL_WORKER_DIED; every other episode runs normally. On
+the Ray backend (rynn.sim.pool.PoolBackend) the workers are actors on a cluster, with the same results.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from tqdm.auto import tqdm
 
 from rynn.eval.episode import EpisodeResult, EpisodeSpec, run_episode
 from rynn.eval.policies import Policy, PolicyFactory
-from rynn.sim.pool import FAIL_WORKER_DIED, ordered_map
+from rynn.sim.pool import FAIL_WORKER_DIED, PoolBackend, current_backend, ordered_map
 from rynn.sim.rollout import (  # noqa: F401 - EnvFactory and SimEnvFactory re-exported
     EnvFactory,
     SimEnvFactory,
@@ -91,13 +92,16 @@ def run_episodes(
     seed: int = 7,
     workers: int = 1,
     progress: bool = True,
+    backend: PoolBackend | None = None,
 ) -> list[EpisodeResult]:
-    """Run every spec and return their results in spec order (workers <= 1 runs in this process)."""
+    """Run every spec and return their results in spec order (one local worker runs in this process; `backend`:
+    the pool's, default rynn.sim.pool.current_backend())."""
     if workers < 1:
         raise ValueError(f"expected workers >= 1, got {workers}")
+    backend = backend or current_backend()
     runner = EpisodeRunner(env_factory, policy_factory, seed)
     with tqdm(total=len(specs), desc="episodes", unit="ep", disable=not progress) as bar:
-        if workers == 1 or len(specs) <= 1:
+        if not specs or (not backend.remote and (workers == 1 or len(specs) <= 1)):
             results = []
             for spec in specs:
                 results.append(runner(spec))
@@ -105,10 +109,13 @@ def run_episodes(
             runner.close()
             return results
         workers = min(workers, len(specs))
-        # each worker's torch threads: its share of the cores, so that workers do not oversubscribe them
-        pooled = EpisodeRunner(env_factory, policy_factory, seed, max(1, (os.cpu_count() or 1) // workers))
+        # each worker's torch threads: its share of the cores, so that workers do not oversubscribe them (a Ray
+        # actor asks for one CPU of its node)
+        threads = 1 if backend.remote else max(1, (os.cpu_count() or 1) // workers)
+        pooled = EpisodeRunner(env_factory, policy_factory, seed, threads)
         results = []
-        for result in ordered_map(specs, pooled, workers, on_death=lambda spec: _failed(spec, seed, FAIL_WORKER_DIED)):
+        for result in ordered_map(specs, pooled, workers, on_death=lambda spec: _failed(spec, seed, FAIL_WORKER_DIED),
+                                  backend=backend):
             results.append(result)
             bar.update(1)
         return results

@@ -9,10 +9,16 @@ waiting for an earlier one (bounded memory: a recorded demo holds its frames).
 A worker that dies (a segfault, an out-of-memory kill) breaks the whole process pool. Then the pool is rebuilt,
 the items that were in flight on it are re-run one at a time in a fresh single worker (an item is a pure function
 of its seed), and only one that kills its worker again becomes `on_death(item)`; every other item runs normally.
+
+The same contract runs on Ray actors instead (`PoolBackend("ray", address)`, rynn.sim.pool_ray), to spread a run over
+the nodes of a cluster. A console script picks the backend once (`use_backend`), for every `ordered_map` below it:
+evaluate() and its perturbed re-runs call the pool several times, and need not thread it through.
 """
 
 from __future__ import annotations
 
+import contextvars
+import importlib.util
 import logging
 import multiprocessing
 import os
@@ -20,6 +26,8 @@ import signal
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, TypeVar
@@ -31,7 +39,53 @@ R = TypeVar("R")
 FAIL_WORKER_DIED = "worker process died (segfault or out of memory) before this episode finished"
 PARENT_POLL_S = 1.0
 
+BACKENDS = ("local", "ray")
+RAY_INSTALL = "pip install 'rynn[ray]'"
+
 _RUNNER: Callable[[Any], Any] | None = None
+
+
+@dataclass(frozen=True)
+class PoolBackend:
+    """Where `ordered_map` runs its workers: "local" spawned processes, or "ray" actors on the cluster at `address`
+    ("auto", "ray://host:10001", ...; None starts a Ray instance on this machine). Checked when made, so that a
+    missing Ray fails before any episode runs."""
+
+    name: str = "local"
+    address: str | None = None
+
+    def __post_init__(self) -> None:
+        from rynn.config import ConfigError
+
+        if self.name not in BACKENDS:
+            raise ConfigError(f"unknown backend {self.name!r}; expected one of {list(BACKENDS)}")
+        if self.name == "local" and self.address is not None:
+            raise ConfigError(f"--address {self.address!r} names a Ray cluster; it needs --backend ray")
+        if self.name == "ray" and importlib.util.find_spec("ray") is None:
+            raise ConfigError(f"--backend ray needs Ray, an optional extra: {RAY_INSTALL}")
+
+    @property
+    def remote(self) -> bool:
+        """Whether items run away from this process even with one worker (the point of asking for a cluster)."""
+        return self.name != "local"
+
+
+_BACKEND: contextvars.ContextVar[PoolBackend] = contextvars.ContextVar("rynn_pool_backend", default=PoolBackend())
+
+
+def current_backend() -> PoolBackend:
+    """The backend `ordered_map` uses when given none: local, unless inside `use_backend`."""
+    return _BACKEND.get()
+
+
+@contextmanager
+def use_backend(backend: PoolBackend) -> Iterator[PoolBackend]:
+    """Run every `ordered_map` inside the block on `backend` (a console script's --backend and --address)."""
+    token = _BACKEND.set(backend)
+    try:
+        yield backend
+    finally:
+        _BACKEND.reset(token)
 
 
 def exit_with_parent() -> None:
@@ -62,10 +116,18 @@ def _run_in_worker(item: Any) -> Any:
 
 
 def ordered_map(items: Sequence[T], runner: Callable[[T], R], workers: int, on_death: Callable[[T], R],
-                per_worker: int = 1, max_pending: int | None = None) -> Iterator[R]:
-    """`runner(item)` for every item in spawned workers, yielded in item order (module docstring)."""
+                per_worker: int = 1, max_pending: int | None = None,
+                backend: PoolBackend | None = None) -> Iterator[R]:
+    """`runner(item)` for every item in spawned workers (or Ray actors: `backend`, default `current_backend()`),
+    yielded in item order (module docstring)."""
     if workers < 1 or per_worker < 1:
         raise ValueError(f"expected workers >= 1 and per_worker >= 1, got {workers} and {per_worker}")
+    backend = backend or current_backend()
+    if backend.name == "ray":
+        from rynn.sim.pool_ray import ray_ordered_map
+
+        yield from ray_ordered_map(items, runner, workers, on_death, per_worker, max_pending, backend.address)
+        return
     done: dict[int, R] = {}
     emitted, suspects = 0, []
     while emitted < len(items):
