@@ -14,12 +14,15 @@ half-written `step_*` folder; `last` moves only after the rename.
 Nothing in a checkpoint is unpickled on resume: accelerate loads the optimizer and RNG states with
 `weights_only=True`, and the scheduler (which accelerate would pickle as a "custom checkpoint" and load with
 `weights_only=False`) is stored as JSON. A folder from someone else therefore cannot run code when resumed.
+A sharded (FSDP) state's `.metadata` files are pickles that torch.distributed.checkpoint loads with `pickle.load`;
+they are read first with an unpickler that builds only torch.distributed.checkpoint's records, and refused otherwise.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import pickle
 import re
 import shutil
 from pathlib import Path
@@ -36,6 +39,13 @@ STATE_DIR = "training_state"
 PROGRESS_FILE = "progress.json"
 SCHEDULER_FILE = "scheduler.json"
 _PICKLED_STATE_RE = re.compile(r"^custom_checkpoint_\d+\.pkl$")  # what accelerate's register_for_checkpointing writes
+_DCP_METADATA = ".metadata"  # torch.distributed.checkpoint's index of a sharded folder (pytorch_model_fsdp_0/ ...)
+# What a .metadata pickle may name: torch.distributed.checkpoint's records (any class of its metadata module), the
+# storage record of its file writer, torch.Size, torch's dtypes, layouts and memory formats, and paths. Each only
+# builds a value.
+_DCP_METADATA_MODULE = "torch.distributed.checkpoint.metadata"
+_DCP_GLOBALS = {("torch.serialization", "_get_layout"), ("pathlib", "PosixPath"),
+                ("pathlib._local", "PosixPath"), ("torch.distributed.checkpoint.filesystem", "_StorageInfo")}
 
 
 def save(
@@ -110,11 +120,45 @@ def restore(acc: Accelerator, checkpoint: str | Path, tokenizer_fingerprint: str
             f"cannot resume from {checkpoint}: {state} holds pickled state {pickled}, and unpickling a folder can "
             f"run code from it. If you trust the folder, delete {pickled[0]} and resume (the learning-rate schedule "
             "is then rebuilt from the step); otherwise start a new run name")
+    _check_sharded_metadata(checkpoint, state)
     acc.load_state(str(state))
     step = int(json.loads(progress.read_text())["step"])
     if scheduler is not None:
         _restore_scheduler(scheduler, state / SCHEDULER_FILE, step)
     return step
+
+
+def _check_sharded_metadata(checkpoint: str | Path, state: Path) -> None:
+    """Refuse a sharded state whose `.metadata` names anything but torch.distributed.checkpoint's records: that
+    pickle is loaded with plain `pickle.load` on resume, so a planted one could run code. Reading it here with
+    `_MetadataUnpickler` runs nothing (only the allowed constructors)."""
+    for path in sorted(state.glob(f"*/{_DCP_METADATA}")):
+        try:
+            with path.open("rb") as f:
+                _MetadataUnpickler(f).load()
+        except pickle.UnpicklingError as exc:
+            raise CheckpointMismatchError(
+                f"cannot resume from {checkpoint}: {path} is not a torch.distributed.checkpoint index ({exc}), and "
+                "resuming would unpickle it; start a new run name, or resume only a folder you trust") from None
+
+
+class _MetadataUnpickler(pickle.Unpickler):
+    """An unpickler that resolves only the globals a torch.distributed.checkpoint `.metadata` file names."""
+
+    def find_class(self, module: str, name: str) -> Any:
+        import torch
+        import torch.distributed.checkpoint.metadata as metadata
+
+        if module == "torch":
+            allowed = name == "Size" or isinstance(getattr(torch, name, None),
+                                                   (torch.dtype, torch.layout, torch.memory_format))
+        elif module == _DCP_METADATA_MODULE:
+            allowed = isinstance(getattr(metadata, name, None), type)
+        else:
+            allowed = (module, name) in _DCP_GLOBALS
+        if not allowed:
+            raise pickle.UnpicklingError(f"it names {module}.{name}")
+        return super().find_class(module, name)
 
 
 def _restore_scheduler(scheduler: Any, path: Path, step: int) -> None:

@@ -10,6 +10,7 @@ machine without a GPU ran every process as its own one-process run, and the stat
 from __future__ import annotations
 
 import os
+import pickle
 import shutil
 import socket
 import subprocess
@@ -23,10 +24,13 @@ from safetensors.torch import load_file
 from torch.distributed.checkpoint import FileSystemReader
 from torch.distributed.checkpoint.format_utils import dcp_to_torch_save
 
-from fixtures.train_run import data_dir, recipe_dict  # noqa: F401 - data_dir is a fixture
-from rynn.model.pretrained import WEIGHTS_FILE, load_pretrained
+import rynn.training.loop as rt
+from fixtures.train_run import data_dir, recipe_dict, run  # noqa: F401 - data_dir is a fixture
+from rynn.config import from_dict
+from rynn.model.pretrained import WEIGHTS_FILE, CheckpointMismatchError, load_pretrained
 from rynn.runs import LAST, checkpoints_dir, latest, step_dir_name
 from rynn.training.checkpoints import STATE_DIR
+from rynn.training.recipe import Recipe
 
 REPO = Path(__file__).resolve().parents[2]
 CONFIG = REPO / "recipes" / "accelerate" / "fsdp-cpu.yaml"
@@ -74,6 +78,29 @@ def test_two_process_fsdp_saves_sharded_state_resumes_and_gathers_the_model(data
     assert set(gathered) <= set(load_file(folder / WEIGHTS_FILE))
     for name, tensor in gathered.items():
         assert torch.equal(loaded[name], tensor), name
+
+
+def test_resume_refuses_a_sharded_state_whose_index_would_run_code(data_dir, tmp_path):
+    """torch.distributed.checkpoint unpickles a sharded folder's .metadata on resume; a planted one is refused
+    before anything is loaded (the real ones pass: the resume above reads them)."""
+    run(data_dir, tmp_path, "planted", steps=1, save_every=1)
+    marker = tmp_path / "ran"
+    index = latest(tmp_path / "planted") / STATE_DIR / MODEL_DIR / ".metadata"
+    index.parent.mkdir()
+    index.write_bytes(pickle.dumps(_Payload(marker)))
+    with pytest.raises(CheckpointMismatchError, match=r"\.metadata is not a torch.distributed.checkpoint index"):
+        rt.train(from_dict(Recipe, recipe_dict(data_dir, tmp_path, "planted", steps=2)))
+    assert not marker.exists()
+
+
+class _Payload:
+    """Unpickling this writes a marker file: proof that code from the folder ran."""
+
+    def __init__(self, marker: Path) -> None:
+        self.marker = marker
+
+    def __reduce__(self):
+        return (Path.write_text, (self.marker, "ran"))
 
 
 def _launch(data_dir: Path, out_dir: Path, name: str) -> Path:
