@@ -12,9 +12,10 @@ from rynn.config import ConfigError, from_dict, to_dict
 from rynn.constants import ACTION_DIM, VIEWS
 
 BACKBONE_KINDS = ("llama", "chameleon", "pretrained")
-# Attention kernels that honour a float additive 4-D mask (the action-attention mask needs one); flash-attention
-# takes only padding masks, so it would silently drop the action-attention rule.
-ATTN_IMPLEMENTATIONS = ("sdpa", "eager")
+# Attention kernels that honour the action-attention rule: sdpa and eager take a float additive 4-D mask,
+# flex_attention a BlockMask built from the segment ids (no T x T tensor; meant for GPUs). flash-attention takes
+# only padding masks, so it would silently drop the action-attention rule.
+ATTN_IMPLEMENTATIONS = ("sdpa", "eager", "flex_attention")
 
 
 def _check(cond: bool, msg: str) -> None:

@@ -9,6 +9,11 @@ the block spanned by the batch's action tokens (a chunk at the end of each VLA s
 right padding (what the collator and the policy produce) only changes the pad rows, which become the identity.
 Padding elsewhere in a row takes one more full pass. Bool and float masks are built the same way, so the float
 mask costs no bool intermediate (benchmarks/mask_speed.py).
+
+With FlexAttention (`backbone.attn_implementation: flex_attention`, for GPUs) no T x T tensor exists at all: the
+rule is `segment_mask_mod`, a function of (batch, head, query, key) indices that reads the (B, T) segment ids,
+and `build_block_mask` turns it into a BlockMask, which stores only which 128 x 128 blocks are empty, full or
+partial (B x T/128 x T/128 entries).
 """
 
 from __future__ import annotations
@@ -69,6 +74,32 @@ def _build(segment_ids: torch.Tensor, action_attention: bool, dtype: torch.dtype
         return out
     out.masked_fill_(pad[:, None, :], blocked)  # pad keys before real queries
     return torch.where(pad[:, :, None], identity, out)  # (B, T, T)
+
+
+def segment_mask_mod(segment_ids: torch.Tensor, action_attention: bool = True):
+    """The rule as a FlexAttention mask_mod over the (B, T) segment ids: True where query q of row b may attend key k.
+
+    Exactly `build_allowed(segment_ids)[b, q, k]` (tested), whatever the padding, evaluated index by index.
+    """
+    def mask_mod(b, h, q, k):
+        seg_q, seg_k = segment_ids[b, q], segment_ids[b, k]
+        allowed = (k <= q) & (seg_k != SEG_PAD)
+        if action_attention:
+            allowed = allowed & ~((seg_k >= SEG_ACTION) & (seg_k < seg_q))
+        return torch.where(seg_q == SEG_PAD, q == k, allowed)
+
+    return mask_mod
+
+
+def build_block_mask(segment_ids: torch.Tensor, action_attention: bool = True):
+    """A FlexAttention BlockMask (B, 1, T, T) of the rule; no T x T tensor is materialised."""
+    from torch.nn.attention.flex_attention import create_block_mask
+
+    if segment_ids.ndim != 2:
+        raise ValueError(f"expected segment_ids of shape (B, T), got {tuple(segment_ids.shape)}")
+    b, t = segment_ids.shape
+    return create_block_mask(segment_mask_mod(segment_ids, action_attention), b, None, t, t,
+                             device=segment_ids.device)
 
 
 def build_allowed(segment_ids: torch.Tensor, action_attention: bool = True) -> torch.Tensor:

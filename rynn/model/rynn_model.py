@@ -22,7 +22,7 @@ from rynn.model.config import RynnConfig
 from rynn.model.continuous_head import ContinuousActionHead
 from rynn.model.image_embed import ImageEmbedding, image_grid_index
 from rynn.model.losses import check_batch, l1_loss, token_losses
-from rynn.model.mask import build_attention_mask
+from rynn.model.mask import build_attention_mask, build_block_mask
 from rynn.model.value_embed import ValueEmbedding
 
 
@@ -57,8 +57,15 @@ class RynnModel(nn.Module):
 
     # ----- building blocks, also used by the policy and the world model -----
 
-    def attention_mask(self, segment_ids: torch.Tensor) -> torch.Tensor:
-        """The float additive action-attention mask (B, 1, T, T) in the dtype attention will compute in."""
+    def attention_mask(self, segment_ids: torch.Tensor):
+        """The action-attention mask: a float additive (B, 1, T, T) in the dtype attention will compute in, or
+        under flex_attention a BlockMask over the segment ids (no T x T tensor)."""
+        if self.config.backbone.attn_implementation == "flex_attention":
+            if segment_ids.device.type != "cuda":
+                raise RuntimeError(
+                    f"backbone.attn_implementation 'flex_attention' needs a CUDA device, got {segment_ids.device}: "
+                    "transformers compiles the kernel, and torch's compiled CPU kernel aborts here; use 'sdpa' on CPU")
+            return build_block_mask(segment_ids, self.config.action_attention)
         return build_attention_mask(segment_ids, self._compute_dtype(segment_ids.device),
                                     self.config.action_attention)
 

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rynn.constants import SEG_ACTION, SEG_PAD, SEG_PROMPT, SEG_TARGET
-from rynn.model.mask import build_allowed, build_attention_mask
+from rynn.model.mask import build_allowed, build_attention_mask, build_block_mask, segment_mask_mod
 
 
 def reference_allowed(segment_ids: torch.Tensor, action_attention: bool = True) -> torch.Tensor:
@@ -122,3 +122,31 @@ def test_a_returned_mask_never_shares_memory_with_the_cached_patterns():
     mask.fill_(1.0)
     assert torch.equal(build_allowed(seg), reference_allowed(seg))
     assert (build_attention_mask(seg)[:, 0] == 0).equal(reference_allowed(seg))
+
+
+@pytest.mark.parametrize("action_attention", [True, False])
+@pytest.mark.parametrize("seed", range(6))
+def test_flex_mask_mod_equals_the_loop_reference(seed, action_attention):
+    """The FlexAttention rule, evaluated index by index, is the same pattern (left padding included)."""
+    from torch.nn.attention.flex_attention import create_mask
+
+    seg = random_batch(seed)
+    seg[0] = seg[0].roll(3)  # padding before real tokens too
+    b, t = seg.shape
+    got = create_mask(segment_mask_mod(seg, action_attention), b, 1, t, t, device="cpu")[:, 0]
+    assert torch.equal(got, reference_allowed(seg, action_attention))
+
+
+def test_flex_attention_under_the_block_mask_equals_sdpa_under_the_float_mask():
+    """The BlockMask path gives the attention output of the float mask (torch's eager flex_attention on CPU)."""
+    from torch.nn.attention.flex_attention import flex_attention
+
+    seg = random_batch(3, b=2)
+    b, t = seg.shape
+    q, k, v = torch.randn(3, b, 2, t, 8, generator=torch.Generator().manual_seed(0)).unbind(0)
+    block = build_block_mask(seg)
+    assert block.shape == (b, 1, t, t)
+    with pytest.warns(UserWarning):  # eager flex_attention warns that it is not compiled
+        got = flex_attention(q, k, v, block_mask=block)
+    want = torch.nn.functional.scaled_dot_product_attention(q, k, v, attn_mask=build_attention_mask(seg))
+    assert torch.allclose(got, want, atol=1e-5)
