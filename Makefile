@@ -12,7 +12,7 @@ export TOKENIZERS_PARALLELISM := false
 find_python = $(shell for p in $(PYTHON) python3.13 python3.12 python3 $$HOME/.pyenv/versions/3.1[2-9]*/bin/python3 /usr/local/bin/python3.1[2-9] /usr/bin/python3.1[2-9]; do \
 	command -v $$p >/dev/null 2>&1 && $$p -c 'import sys; sys.exit(sys.version_info < (3, 12))' 2>/dev/null && { echo $$p; break; }; done)
 
-.PHONY: setup system-deps test test-fast demo bench clean
+.PHONY: setup system-deps test test-fast demo bench gpu-check clean
 
 setup: $(STAMP)
 
@@ -45,6 +45,12 @@ demo: setup
 
 bench: setup
 	@for b in benchmarks/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+# The GPU check (benchmarks/gpu_check.py, at most 10 minutes): training speed and MFU of base-gpu in bf16, the
+# flex_attention path, DDP on 2 GPUs and the chameleon-7b sizes under FSDP where the GPUs allow; without a GPU it
+# says so and exits 0.
+gpu-check: setup
+	$(PY) benchmarks/gpu_check.py
 
 clean:
 	rm -rf runs .pytest_cache

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-from transformers import DynamicCache
+from transformers import DynamicCache, StaticCache
 
 from rynn.constants import SEG_ACTION, SEG_PAD
 from rynn.data.samples import VLAPrompt
@@ -62,39 +62,80 @@ def query_mask(
 
 
 class CachedDecoder:
-    """Feeds tokens to a RynnModel's backbone with a DynamicCache, tracking every cached key's position and segment."""
+    """Feeds tokens to a RynnModel's backbone with a KV cache, tracking every cached key's position and segment.
 
-    def __init__(self, model: RynnModel, batch_size: int, device: torch.device) -> None:
-        self.model, self.device, self.batch_size = model, device, batch_size
+    With `capacity` (the number of keys the decoding will ever hold, known for a chunk or image template) the
+    cache is preallocated: a transformers StaticCache and fixed (B, capacity) id/position/segment buffers, written
+    in place, so a pass copies nothing that grows (a DynamicCache concatenates every layer's keys and values on
+    every pass). Unwritten slots are pad keys, which the mask blocks. `plan(pos, seg)` announces the layout of
+    every slot in feed order; the mask of every slot is then built once, and a pass takes its rows (the keys not
+    yet written blocked), instead of building its mask from the keys.
+    Without `capacity` the cache grows (a DynamicCache), for callers that do not know their length.
+    """
+
+    def __init__(self, model: RynnModel, batch_size: int, device: torch.device, capacity: int | None = None) -> None:
+        self.model, self.device, self.batch_size, self.capacity = model, device, batch_size, capacity
         self.decoder = model.backbone.get_decoder()
         # transformers 5.x names the argument `cache`; 4.x `past_key_values`.
         params = inspect.signature(self.decoder.forward).parameters
         self._cache_kw = "cache" if "cache" in params else "past_key_values"
-        self.cache = DynamicCache(config=model.backbone.config)
-        self.k_ids = torch.zeros(batch_size, 0, dtype=torch.long, device=device)  # (B, L)
-        self.k_pos = torch.zeros(batch_size, 0, dtype=torch.long, device=device)  # (B, L)
-        self.k_seg = torch.zeros(batch_size, 0, dtype=torch.long, device=device)  # (B, L)
+        n = capacity or 0
+        if capacity is None:
+            self.cache = DynamicCache(config=model.backbone.config)
+        else:
+            if capacity < 1:
+                raise ValueError(f"CachedDecoder capacity must be >= 1 keys, got {capacity}")
+            self.cache = StaticCache(config=model.backbone.config, max_cache_len=capacity)
+        self.k_ids = torch.zeros(batch_size, n, dtype=torch.long, device=device)  # (B, L) or (B, capacity)
+        self.k_pos = torch.zeros(batch_size, n, dtype=torch.long, device=device)
+        self.k_seg = torch.full((batch_size, n), SEG_PAD, dtype=torch.long, device=device)
+        self._length = 0
+        self._planned: torch.Tensor | None = None  # (B, 1, capacity, capacity) float mask of the announced layout
         self.passes = 0
 
     @property
     def length(self) -> int:
         """Number of cached keys."""
-        return int(self.k_pos.shape[1])
+        return self._length
+
+    def plan(self, pos: torch.Tensor, seg: torch.Tensor) -> None:
+        """Announce the positions and segment ids (B, capacity) of every slot, in the order they will be fed."""
+        if self.capacity is None or pos.shape != (self.batch_size, self.capacity) or pos.shape != seg.shape:
+            raise ValueError(f"plan() needs a preallocated decoder and (B, capacity) = "
+                             f"{(self.batch_size, self.capacity)} positions and segments, got {tuple(pos.shape)}")
+        index = torch.arange(self.capacity, device=self.device).expand_as(pos)
+        self._planned = query_mask(pos, seg, index, pos, seg, compute_dtype(self.model, self.device),
+                                   self.model.config.action_attention)  # (B, 1, C, C)
+
+    def _mask(self, pos: torch.Tensor, seg: torch.Tensor, q_index: torch.Tensor, end: int) -> torch.Tensor:
+        """The (B, 1, q, L) float mask of the new queries against the keys (the capacity when preallocated)."""
+        k_pos, k_seg = (self.k_pos, self.k_seg) if self.capacity else (self.k_pos[:, :end], self.k_seg[:, :end])
+        if self._planned is None:
+            return query_mask(pos, seg, q_index, k_pos, k_seg, compute_dtype(self.model, self.device),
+                              self.model.config.action_attention)
+        rows = self._planned[:, :, self._length:end].clone()  # (B, 1, q, C)
+        rows[..., end:] = torch.finfo(rows.dtype).min  # slots not yet written
+        return rows
 
     def step(self, ids: torch.Tensor, pos: torch.Tensor, seg: torch.Tensor) -> torch.Tensor:
         """Run q new tokens ids/pos/seg (B, q) through the backbone; returns their last hidden states (B, q, D)."""
         b, q = ids.shape
-        q_index = (self.length + torch.arange(q, device=self.device)).expand(b, q)  # (B, q)
-        embeds = self.model.embed(ids, pos, self.k_ids, self.k_pos)  # (B, q, D)
-        self.k_ids = torch.cat([self.k_ids, ids], dim=1)  # (B, L + q)
-        self.k_pos = torch.cat([self.k_pos, pos], dim=1)  # (B, L + q)
-        self.k_seg = torch.cat([self.k_seg, seg], dim=1)  # (B, L + q)
-        mask = query_mask(pos, seg, q_index, self.k_pos, self.k_seg, compute_dtype(self.model, self.device),
-                          self.model.config.action_attention)
-        out = self.decoder(
-            inputs_embeds=embeds, attention_mask=mask, position_ids=pos, use_cache=True, **{self._cache_kw: self.cache}
-        )
-        self.passes += 1
+        start, end = self._length, self._length + q
+        if self.capacity is not None and end > self.capacity:
+            raise ValueError(f"CachedDecoder holds {self.capacity} keys; feeding {q} more after {start} overflows it")
+        q_index = torch.arange(start, end, device=self.device)  # (q,) cache slots of the new tokens
+        embeds = self.model.embed(ids, pos, self.k_ids[:, :start], self.k_pos[:, :start])  # (B, q, D)
+        if self.capacity is None:
+            self.k_ids = torch.cat([self.k_ids, ids], dim=1)  # (B, L + q)
+            self.k_pos = torch.cat([self.k_pos, pos], dim=1)
+            self.k_seg = torch.cat([self.k_seg, seg], dim=1)
+        else:
+            self.k_ids[:, start:end], self.k_pos[:, start:end], self.k_seg[:, start:end] = ids, pos, seg
+        mask = self._mask(pos, seg, q_index.expand(b, q), end)
+        extra = {} if self.capacity is None else {"cache_position": q_index}
+        out = self.decoder(inputs_embeds=embeds, attention_mask=mask, position_ids=pos, use_cache=True,
+                           **{self._cache_kw: self.cache}, **extra)
+        self._length, self.passes = end, self.passes + 1
         return out.last_hidden_state  # (B, q, D)
 
 
@@ -203,7 +244,9 @@ def generate_template(
     all_ids, all_pos, all_seg = (torch.cat(x, dim=1) for x in ((prompts.ids, out), (prompts.pos, t_pos),
                                                                  (prompts.seg, t_seg)))
     p, fed, passes = prompts.ids.shape[1], 0, 0
-    dec = CachedDecoder(model, b, device)
+    dec = CachedDecoder(model, b, device, capacity=p + slots[-1] if slots else None)
+    if slots:  # every token before the last slot is fed, in sequence order
+        dec.plan(all_pos[:, : p + slots[-1]], all_seg[:, : p + slots[-1]])
     for slot in slots:
         stop = p + slot  # feed every token before the slot
         if not use_cache:
@@ -233,8 +276,10 @@ def decode_actions_parallel(
     grid = slots.reshape(k, -1)  # (K, A) template indices of every action token
     t_pos = prompts.lengths[:, None] + torch.arange(t, device=device)  # (B, T)
     t_seg = template.seg.expand(b, t)  # (B, T)
-    dec = CachedDecoder(model, b, device)
     first = grid[:, 0] - 1  # (K,) the tokens right before each step's first action (boa)
+    fed = torch.cat([first[None], grid[:, :-1].T]).flatten()  # (K * A,) template slots in feed order
+    dec = CachedDecoder(model, b, device, capacity=prompts.ids.shape[1] + len(fed))
+    dec.plan(torch.cat([prompts.pos, t_pos[:, fed]], dim=1), torch.cat([prompts.seg, t_seg[:, fed]], dim=1))
     ids = torch.cat([prompts.ids, template.ids[first].expand(b, k)], dim=1)  # (B, P + K)
     pos = torch.cat([prompts.pos, t_pos[:, first]], dim=1)
     seg = torch.cat([prompts.seg, t_seg[:, first]], dim=1)

@@ -59,11 +59,13 @@ def chameleon(tmp_path_factory) -> RynnPolicy:
     return RynnPolicy.from_pretrained(folder, mode="discrete", device="cpu")
 
 
+@pytest.mark.parametrize("cache", ["growing", "preallocated", "planned"])
 @pytest.mark.parametrize("backbone", ["discrete", "chameleon"])
 @torch.no_grad()
-def test_cached_interleaved_forward_equals_full_forward(backbone, request):
+def test_cached_interleaved_forward_equals_full_forward(backbone, cache, request):
     """Feed a complete VLA sequence with random actions as parallel decoding does (prompt + every boa, then one
-    dimension of every step per pass): the hidden states equal those of the training forward under its mask."""
+    dimension of every step per pass): the hidden states equal those of the training forward under its mask,
+    with a growing cache, a preallocated one, and a preallocated one whose mask rows were planned."""
     policy = request.getfixturevalue(backbone)
     model, vocab = policy.model, policy.tok.vocab
     prompts, template = prompts_of(policy, fake_observation(SPEC))
@@ -76,12 +78,26 @@ def test_cached_interleaved_forward_equals_full_forward(backbone, request):
     p = prompts.ids.shape[1]
     grid = torch.nonzero(template.fill).flatten().reshape(SPEC.chunk_size, -1) + p  # (K, A) sequence positions
     order = [torch.arange(p), grid[:, 0] - 1] + [grid[:, d] for d in range(grid.shape[1])]
-    decoder = dec.CachedDecoder(model, 1, policy.device)
+    feed = torch.cat(order)
+    decoder = dec.CachedDecoder(model, 1, policy.device, capacity=None if cache == "growing" else len(feed))
+    if cache == "planned":
+        decoder.plan(feed[None], full_seg[:, feed])
     for index in order:
         got = decoder.step(full_ids[:, index], index[None], full_seg[:, index])[0]  # (q, D)
         torch.testing.assert_close(got, expected[index], atol=1e-5, rtol=1e-4)
     # The cache really is used: the last pass fed K tokens while attending to every earlier key.
     assert decoder.length == p + SPEC.chunk_size * 8
+
+
+def test_a_preallocated_decoder_refuses_overflow_and_a_wrong_plan(discrete):
+    model = discrete.model
+    decoder = dec.CachedDecoder(model, 1, discrete.device, capacity=4)
+    ids, pos = torch.zeros(1, 3, dtype=torch.long), torch.arange(3)[None]
+    with pytest.raises(ValueError, match=r"\(B, capacity\) = \(1, 4\)"):
+        decoder.plan(pos, pos)
+    decoder.step(ids, pos, torch.full_like(ids, SEG_PROMPT))
+    with pytest.raises(ValueError, match="holds 4 keys; feeding 3 more after 3"):
+        decoder.step(ids, pos + 3, torch.full_like(ids, SEG_PROMPT))
 
 
 def random_layouts(seed: int, batch: int = 3) -> torch.Tensor:
