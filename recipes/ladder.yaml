@@ -209,6 +209,15 @@ stages:
           --first-init-state, "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}",
           --out, "{out}/eval/h1_wm_replan1"]
     outputs: ["{out}/eval/h1_wm_replan1/results.json"]
+  # Section 11, the precision lever on the 2-hour run: small_long re-planning after every 1 and 2 steps of its
+  # K = 5 chunk
+  - name: "eval_small_long_replan{n}"
+    foreach: [{n: [1, 2]}]
+    run: [rynn-eval, --policy, "{out}/small_long/checkpoints/last", --mode, continuous, --policy-option,
+          "n_action_steps={n}", --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}",
+          --first-init-state, "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}",
+          --out, "{out}/eval/small_long_replan{n}"]
+    outputs: ["{out}/eval/small_long_replan{n}/results.json"]
   - name: results
     builtin: results
     args:

@@ -3,6 +3,10 @@
 # states 40..44 (the same episodes and seeds).
 #   rynn-pipeline recipes/refiner-spatial.yaml
 #   rynn-pipeline recipes/refiner-spatial.yaml vars.stage2_steps=3000        (a longer stage 2)
+# The data-and-steps lever (stage2_long: 3x the episodes, 3x the steps, from the same stage 1) and the perturbed
+# rows at level 2 (the ten factors, {perturbed_episodes} episodes a task each):
+#   rynn-pipeline recipes/refiner-spatial.yaml --only stage2_long,eval_refined_long
+#   rynn-pipeline recipes/refiner-spatial.yaml --only eval_noisy_expert_perturbed,eval_refined_long_perturbed
 title: "GeoRefiner over the noisy expert on the {suite} suite"
 out: runs/refiner-spatial
 vars:
@@ -15,6 +19,10 @@ vars:
   heldout_episodes: 5
   eval_seed: 7
   workers: 1
+  long_episodes: 30              # stage2_long: init states 0..29 of every task
+  stage2_long_steps: 4500
+  perturbed_episodes: 2          # per task and factor: 20 episodes a factor row, as the robustness table has
+  level: 2
   accelerate_config: recipes/accelerate/cpu.yaml
 stages:
   - name: stage1
@@ -37,3 +45,24 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64", --out, "{out}/eval/refined"]
     outputs: ["{out}/eval/refined/results.json"]
+  - name: stage2_long
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_long", "init_from={out}/stage1/refiner", "data.suite={suite}",
+          "data.episodes={long_episodes}", "train.steps={stage2_long_steps}"]
+    outputs: ["{out}/stage2_long/refiner"]
+  - name: eval_refined_long
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/stage2_long/refiner", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64", --out, "{out}/eval/refined_long"]
+    outputs: ["{out}/eval/refined_long/results.json"]
+  - name: eval_noisy_expert_perturbed
+    run: [rynn-eval, --policy, noisy-expert, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{perturbed_episodes}",
+          --first-init-state, "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64",
+          --perturb, all, --level, "{level}", --out, "{out}/eval/noisy_expert_perturbed"]
+    outputs: ["{out}/eval/noisy_expert_perturbed/results.json"]
+  - name: eval_refined_long_perturbed
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/stage2_long/refiner", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{perturbed_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64", --perturb, all, --level, "{level}",
+          --out, "{out}/eval/refined_long_perturbed"]
+    outputs: ["{out}/eval/refined_long_perturbed/results.json"]
