@@ -23,13 +23,20 @@ def _is_dataclass_type(tp: Any) -> bool:
     return isinstance(tp, type) and dataclasses.is_dataclass(tp)
 
 
-def _unwrap_optional(tp: Any) -> Any:
+def unwrap_optional(tp: Any) -> Any:
+    """`X | None` -> X; any other annotation unchanged."""
     origin = typing.get_origin(tp)
     if origin in (typing.Union, types.UnionType):
         args = [a for a in typing.get_args(tp) if a is not type(None)]
         if len(args) == 1:
             return args[0]
     return tp
+
+
+def option(default: Any = dataclasses.MISSING, *, help: str, **kwargs: Any) -> Any:
+    """A config dataclass field that carries its help text, for the command-line option generated from it
+    (rynn.cli.options): the default and the help are then written once, here, never again in a CLI."""
+    return dataclasses.field(default=default, metadata={"help": help}, **kwargs)
 
 
 def from_dict(cls: type[T], data: dict[str, Any] | None, path: str = "") -> T:
@@ -60,7 +67,7 @@ def _precheck(cls: type, data: dict[str, Any], path: str) -> None:
     if unknown:
         raise ConfigError(f"unknown key(s) {unknown} in {path or cls.__name__}; valid keys: {sorted(fields)}")
     for name, value in data.items():
-        tp = _unwrap_optional(hints[name])
+        tp = unwrap_optional(hints[name])
         sub = f"{path}.{name}" if path else name
         if _is_dataclass_type(tp) and isinstance(value, dict):
             _precheck(tp, value, sub)

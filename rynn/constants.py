@@ -25,6 +25,7 @@ GRIPPER = ACTION_DIM - 1  # the gripper's index in an action
 GRIPPER_OPEN, GRIPPER_CLOSED = -1.0, 1.0  # its two commands (values in between close the fingers part way)
 MOTION_DIMS = tuple(range(GRIPPER))  # the action dimensions that move the gripper: translation, rotation
 DEFAULT_IMAGE_SIZE = 128  # render size (px) of the suite's views when nothing says otherwise
+EVAL_SEED = 7  # rynn-eval's default run seed (EvalConfig.seed), from which every episode's seed derives
 
 # Sample kinds (the task marker token of each sample).
 KIND_VLA = 0

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from rynn.cli._startup import run_cli, start
+from rynn.cli.options import add_dataclass_options, config_values
 
 if TYPE_CHECKING:
     from rynn.sim.pool import PoolBackend
@@ -59,35 +60,26 @@ def parse_option(text: str) -> tuple[str, Any]:
     return key.strip(), yaml.safe_load(value)
 
 
+# rynn-eval's one option whose default is not its field's (both mean no perturbation): a clean run's results.json
+# has always held "perturb": "", and an unchanged command line keeps writing the same file.
+PERTURB_TEXT = {"perturb": {"type": str, "default": ""}}
+
+
 def build_parser() -> argparse.ArgumentParser:
-    """The command-line interface of rynn-eval."""
+    """The command-line interface of rynn-eval: EvalConfig's fields (their defaults and help written there, once),
+    then the loader's options and the run's own (call after start(): EvalConfig's module imports mujoco)."""
+    from rynn.eval.evaluate import EvalConfig
+
     p = argparse.ArgumentParser(prog="rynn-eval", description=__doc__)
-    p.add_argument("--policy", required=True, help="expert | noisy-expert | random | noop | a checkpoint folder")
-    p.add_argument("--suite", default="spatial", help="spatial | object | goal | long | all")
-    p.add_argument("--tasks", type=parse_tasks, default=None, help="comma-separated task ids (default: all)")
-    p.add_argument("--episodes", type=int, default=50,
-                   help="episodes per task; episode i uses init state FIRST_INIT_STATE + i")
-    p.add_argument("--first-init-state", type=int, default=0,
-                   help="init state of each task's first episode (e.g. past those a dataset was recorded from)")
-    p.add_argument("--seed", type=int, default=7)
-    p.add_argument("--workers", type=int, default=1, help="spawned worker processes (Ray actors with --backend ray)")
+    add_dataclass_options(p, EvalConfig, ("policy", "suite", "tasks", "episodes", "first_init_state", "seed",
+                                          "workers"), flags={"tasks": {"type": parse_tasks}})
     add_backend_args(p)
-    p.add_argument("--video", type=int, default=0, help="film the first N episodes of every task (mp4)")
-    p.add_argument("--image-size", type=int, default=None,
-                   help="render size (default: the size a checkpoint was trained on; 128 for the built-ins)")
-    p.add_argument("--render", action=argparse.BooleanOptionalAction, default=None,
-                   help="render the cameras (default: only for videos and checkpoint policies)")
+    add_dataclass_options(p, EvalConfig, ("video", "image_size", "render"))
     p.add_argument("--mode", default=None, help="passed to the checkpoint loader (e.g. continuous | discrete)")
     p.add_argument("--device", default=None, help="passed to the checkpoint loader (e.g. cpu | cuda)")
     p.add_argument("--policy-option", type=parse_option, action="append", default=[], metavar="KEY=VALUE",
                    help="more loader options, repeatable (e.g. n_action_steps=5); values are parsed as YAML")
-    p.add_argument("--perturb", default="",
-                   help="perturbation factors, comma-separated, or 'all' (eval/perturbations/*.yaml): each one "
-                        "re-runs the clean episodes and adds a row beside the clean one")
-    p.add_argument("--level", type=int, default=2, help="level of the --perturb factors, 1..3")
-    p.add_argument("--refiner", default=None,
-                   help="a GeoRefiner folder (rynn.refine) that refines the policy's actions")
-    p.add_argument("--out", required=True, help="output folder for results.json, results.md, success.png, videos/")
+    add_dataclass_options(p, EvalConfig, ("perturb", "level", "refiner", "out"), flags=PERTURB_TEXT)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -108,13 +100,7 @@ def _main(argv: list[str]) -> int:
 
     options = {k: v for k, v in (("mode", args.mode), ("device", args.device)) if v is not None}
     options.update(dict(args.policy_option))
-    config = EvalConfig(
-        policy=args.policy, out=args.out, suite=args.suite, tasks=args.tasks, episodes=args.episodes,
-        first_init_state=args.first_init_state,
-        seed=args.seed, workers=args.workers, video=args.video, image_size=args.image_size,
-        policy_options=options, render=args.render, perturb=args.perturb, level=args.level,
-        refiner=args.refiner,
-    )
+    config = EvalConfig(**config_values(args, EvalConfig), policy_options=options)
     with use_backend(backend):
         evaluate(config, progress=not args.quiet)
     print(f"reports written to {args.out}")

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
+from rynn.config import option
 from rynn.constants import (
     ACTION, ACTION_DIM, DEFAULT_IMAGE_SIZE, GRIPPER, MOTION_DIMS, OBS_STATE, STATE_DIM, TASK, VIEWS, image_key,
 )
@@ -60,22 +61,31 @@ TRANSLATION_DIMS = (0, 1, 2)
 class RecordConfig:
     """Settings of one `rynn-record` run; `tasks=None` records every task of the suite."""
 
-    suite: str
-    out: Path
-    tasks: tuple[int, ...] | None = None
-    episodes_per_task: int = 50
-    image_size: int = DEFAULT_IMAGE_SIZE
-    videos: bool = False
-    workers: int = 1
-    resume: bool = False
-    seed: int = 0
-    commit_every: int = 10
-    repo_id: str = ""
-    action_noise: float = 0.0  # DART: std of the Gaussian noise added to the executed motion (not the label)
-    action_noise_dims: tuple[int, ...] = TRANSLATION_DIMS  # the action dimensions the noise goes on
-    object_state: bool = False  # a diagnostic: the state also holds every object's position (RynnEnv)
-    perturb: tuple[str, ...] = ()  # perturbation factors (rynn.sim.perturb) applied to every demo, seeded by `seed`
-    level: int = 2  # their level, 1..3
+    suite: str = option(help="spatial | object | goal | long | all")
+    out: Path = option(help="dataset root (must not exist unless --resume)")
+    tasks: tuple[int, ...] | None = option(None, help="comma-separated task ids (default: all)")
+    episodes_per_task: int = option(50, help="init states 0..N-1 of every task")
+    image_size: int = option(DEFAULT_IMAGE_SIZE, help="render size (px) of both camera views")
+    videos: bool = option(False, help="store cameras as mp4 video instead of images")
+    workers: int = option(1, help="spawned rollout processes, or Ray actors with --backend ray (the parent writes)")
+    resume: bool = option(False, help="continue an interrupted recording in --out")
+    seed: int = option(0, help="run seed: each demo's reset and DART noise derive from it and the demo's suite, "
+                               "task and init state")
+    commit_every: int = option(10, help="finalize every N saved episodes: a hard crash loses at most N episodes")
+    repo_id: str = option("", help="dataset repo id (default rynn/<suite>)")
+    action_noise: float = option(0.0, help="DART: execute the expert's action plus N(0, SIGMA^2) noise on the motion "
+                                           "dimensions and store the clean action as the label (recorded in "
+                                           "record_progress.json)")
+    action_noise_dims: tuple[int, ...] = option(
+        TRANSLATION_DIMS, help=f"comma-separated action dimensions the DART noise goes on (default "
+                               f"{','.join(map(str, TRANSLATION_DIMS))}: the translation; 0,1,2,3,4,5 adds the "
+                               f"rotation)")
+    object_state: bool = option(False, help="a diagnostic, never a result: the state also holds every object's "
+                                            "position, so a policy trained on it needs no perception")
+    perturb: tuple[str, ...] = option((), help="perturbation factors, comma-separated, or 'all' "
+                                               "(eval/perturbations/*.yaml), applied to every demo and seeded by "
+                                               "--seed (recorded in record_progress.json)")
+    level: int = option(2, help="level of the --perturb factors, 1..3")
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)

@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from rynn.constants import DEFAULT_IMAGE_SIZE, STATE_DIM  # the size for policies that name none
+from rynn.config import option
+from rynn.constants import DEFAULT_IMAGE_SIZE, EVAL_SEED, STATE_DIM
 from rynn.eval.episode import EpisodeSpec
 from rynn.eval.harness import EnvFactory, SimEnvFactory, run_episodes
 from rynn.eval.policies import BUILTIN_POLICIES, PolicyFactory, resolve_policy
@@ -23,21 +24,26 @@ from rynn.sim.plan import ALL_SUITES, check_episodes, resolve_suites  # noqa: F4
 class EvalConfig:
     """Settings of one `rynn-eval` run; `tasks=None` means every task of each suite."""
 
-    policy: str
-    out: Path
-    suite: str = "spatial"
-    tasks: tuple[int, ...] | None = None
-    episodes: int = 50
-    first_init_state: int = 0  # episode i of a task starts from init state first_init_state + i
-    seed: int = 7
-    workers: int = 1
-    video: int = 0
-    image_size: int | None = None  # None: the size a checkpoint was trained on, else DEFAULT_IMAGE_SIZE
-    policy_options: dict[str, Any] = field(default_factory=dict)
-    render: bool | None = None  # None: render only when needed (videos, or a policy that is not a built-in)
-    perturb: tuple[str, ...] = ()  # perturbation factors (rynn.sim.perturb), each run beside the clean episodes
-    level: int = 2  # their level, 1-3
-    refiner: str | None = None  # a GeoRefiner folder (rynn.refine) refining the policy's actions
+    policy: str = option(help="expert | noisy-expert | random | noop | a checkpoint folder")
+    out: Path = option(help="output folder for results.json, results.md, success.png, videos/")
+    suite: str = option("spatial", help="spatial | object | goal | long | all")
+    tasks: tuple[int, ...] | None = option(None, help="comma-separated task ids (default: all)")
+    episodes: int = option(50, help="episodes per task; episode i uses init state FIRST_INIT_STATE + i")
+    first_init_state: int = option(0, help="init state of each task's first episode (e.g. past those a dataset "
+                                           "was recorded from)")
+    seed: int = option(EVAL_SEED, help="run seed: each episode's seed derives from it and the episode's suite, "
+                                       "task and init state, whatever the number of workers")
+    workers: int = option(1, help="spawned worker processes (Ray actors with --backend ray)")
+    video: int = option(0, help="film the first N episodes of every task (mp4)")
+    image_size: int | None = option(None, help=f"render size (default: the size a checkpoint was trained on; "
+                                               f"{DEFAULT_IMAGE_SIZE} for the built-ins)")
+    policy_options: dict[str, Any] = field(default_factory=dict)  # the checkpoint loader's (--mode, --device, ...)
+    render: bool | None = option(None, help="render the cameras (default: only for videos and checkpoint policies)")
+    perturb: tuple[str, ...] = option((), help="perturbation factors, comma-separated, or 'all' "
+                                               "(eval/perturbations/*.yaml): each one re-runs the clean episodes "
+                                               "and adds a row beside the clean one")
+    level: int = option(2, help="level of the --perturb factors, 1..3")
+    refiner: str | None = option(None, help="a GeoRefiner folder (rynn.refine) that refines the policy's actions")
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
