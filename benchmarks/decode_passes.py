@@ -30,7 +30,7 @@ from pathlib import Path
 import torch
 
 from rynn import decoding as dec
-from rynn.constants import SEG_ACTION
+from rynn.constants import DEFAULT_IMAGE_SIZE, SEG_ACTION
 from rynn.policy import RynnPolicy
 from rynn.testing import add_benchmark_args, benchmark_spec, build_tiny_checkpoint, fake_observation, torch_threads
 
@@ -121,7 +121,7 @@ def main() -> None:
     p.add_argument("--compile", action="store_true", help="also time the planned pass under torch.compile")
     args = add_benchmark_args(p).parse_args()
     spec = benchmark_spec(args, chunk_size=args.chunk)
-    obs = fake_observation(spec, image_size=128, seed=0)
+    obs = fake_observation(spec, image_size=DEFAULT_IMAGE_SIZE, seed=0)
     with tempfile.TemporaryDirectory() as tmp, torch_threads(args.threads), torch.inference_mode():
         folder = build_tiny_checkpoint(Path(tmp) / "ckpt", spec)
         policy = RynnPolicy.from_pretrained(folder, mode="discrete", device=torch.device("cpu"))

@@ -18,6 +18,7 @@ import numpy as np
 import torch
 
 from rynn import decoding as dec
+from rynn.constants import DEFAULT_IMAGE_SIZE
 from rynn.testing import add_benchmark_args, benchmark_spec, build_tiny_checkpoint, fake_observation, torch_threads
 from rynn.world_model import WorldModel
 
@@ -45,7 +46,7 @@ def main() -> None:
     spec = benchmark_spec(args)
     device = torch.device(args.device) if args.device else dec.default_device()
     actions = np.random.default_rng(0).uniform(-1, 1, size=(args.horizon, 7)).astype(np.float32)
-    obs = fake_observation(spec, image_size=128)
+    obs = fake_observation(spec, image_size=DEFAULT_IMAGE_SIZE)
     with tempfile.TemporaryDirectory() as tmp, torch_threads(args.threads):
         wm = WorldModel.from_pretrained(build_tiny_checkpoint(Path(tmp) / "ckpt", spec), device=device)
         cached, frames_c = timed(wm, obs, actions, use_cache=True)

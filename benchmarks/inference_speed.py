@@ -22,6 +22,7 @@ import numpy as np
 import torch
 
 from rynn import decoding as dec
+from rynn.constants import DEFAULT_IMAGE_SIZE
 from rynn.policy import RynnPolicy
 from rynn.testing import (
     TinySpec, add_benchmark_args, benchmark_spec, build_tiny_checkpoint, fake_observation, torch_threads,
@@ -40,7 +41,7 @@ def parse_args() -> argparse.Namespace:
 
 
 def observation(spec: TinySpec, batch: int) -> dict:
-    singles = [fake_observation(spec, image_size=128, seed=i) for i in range(batch)]
+    singles = [fake_observation(spec, image_size=DEFAULT_IMAGE_SIZE, seed=i) for i in range(batch)]
     if batch == 1:
         return singles[0]
     obs = {k: np.stack([o[k] for o in singles]) for k in (*spec.views, "state")}

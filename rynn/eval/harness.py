@@ -19,6 +19,7 @@ from collections.abc import Sequence
 import gymnasium as gym
 from tqdm.auto import tqdm
 
+from rynn.constants import EVAL_SEED
 from rynn.eval.episode import EpisodeResult, EpisodeSpec, run_episode
 from rynn.eval.policies import Policy, PolicyFactory
 from rynn.sim.pool import FAIL_WORKER_DIED, PoolBackend, current_backend, ordered_map
@@ -89,7 +90,7 @@ def run_episodes(
     specs: Sequence[EpisodeSpec],
     policy_factory: PolicyFactory,
     env_factory: EnvFactory,
-    seed: int = 7,
+    seed: int = EVAL_SEED,
     workers: int = 1,
     progress: bool = True,
     backend: PoolBackend | None = None,

@@ -32,7 +32,7 @@ from lerobot.configs import FeatureType, PolicyFeature
 from lerobot.envs.configs import EnvConfig
 from lerobot.envs.utils import _LazyAsyncVectorEnv, freeze_after_episode_end
 
-from rynn.constants import ACTION, ACTION_DIM, DEFAULT_IMAGE_SIZE, OBS_STATE, STATE_DIM, VIEWS, image_key
+from rynn.constants import ACTION, ACTION_DIM, DEFAULT_IMAGE_SIZE, EVAL_SEED, OBS_STATE, STATE_DIM, VIEWS, image_key
 
 ENV_TYPE = "rynn"
 ALL_SUITES = "all"
@@ -103,7 +103,7 @@ class RynnEnvConfig(EnvConfig):
     first_init_state: int = 0
     perturb: list[str] = field(default_factory=list)  # rynn.sim.perturb factors, or ["all"]; empty: the clean suite
     level: int = 2  # perturbation level 1-3
-    perturbation_seed: int = 7  # rynn-eval's --seed: the same episodes are perturbed the same way
+    perturbation_seed: int = EVAL_SEED  # rynn-eval's --seed: the same episodes are perturbed the same way
     expert_action: bool = False  # add the scripted expert's action to each observation (for the rynn_expert policy)
     episode_length: int | None = None  # stop lerobot-eval's rollouts after this many steps; None: the task's max_steps
     features: dict[str, PolicyFeature] = field(default_factory=dict)
