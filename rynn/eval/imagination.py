@@ -8,7 +8,6 @@ to it first, the same way the policy and the world model see them.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,10 +18,12 @@ import torch
 from torchmetrics.functional.image import peak_signal_noise_ratio, structural_similarity_index_measure
 
 from rynn.constants import TASK
+from rynn.eval.imagine_metrics import METRICS, ImagineMetrics, RowScores, Scores
+from rynn.eval.imagine_metrics import METRICS_JSON as METRICS_JSON  # the CLI and its tests name the file from here
 from rynn.eval.video import write_video
 from rynn.world_model import WorldModel
 
-STRIP_PNG, VIDEO_MP4, METRICS_JSON = "strip.png", "imagine.mp4", "metrics.json"
+STRIP_PNG, VIDEO_MP4 = "strip.png", "imagine.mp4"
 ROWS = ("true", "vq_recon", "imagined")
 MIN_DISPLAY = 128  # frames are upscaled (nearest) to at least this side in the strip and video
 GAP = 2  # pixels between tiles
@@ -72,30 +73,31 @@ def frame_scores(pred: np.ndarray, true: np.ndarray) -> dict[str, list[float | N
             "ssim": [float(x) for x in ssim]}
 
 
-def horizon_metrics(true: np.ndarray, rows: dict[str, np.ndarray], views: tuple[str, ...]) -> dict[str, Any]:
-    """{row: {view: {psnr: [H], ssim: [H]}, mean: {...}}} for frames (H, V, S, S, 3) against `true`."""
-    out: dict[str, Any] = {}
+def horizon_metrics(true: np.ndarray, rows: dict[str, np.ndarray], views: tuple[str, ...]) -> dict[str, RowScores]:
+    """{row: RowScores} (per view and the mean over views, one score per horizon) for frames (H, V, S, S, 3)."""
+    out: dict[str, RowScores] = {}
     for name, pred in rows.items():
         per_view = {v: frame_scores(pred[:, i], true[:, i]) for i, v in enumerate(views)}
-        mean = {}
-        for metric in ("psnr", "ssim"):
+        mean = []
+        for metric in METRICS:
             cols = np.array([[np.nan if x is None else x for x in per_view[v][metric]] for v in views])  # (V, H)
-            mean[metric] = [None if np.all(np.isnan(c)) else float(np.nanmean(c)) for c in cols.T]
-        out[name] = {"per_view": per_view, "mean": mean}
+            mean.append(tuple(None if np.all(np.isnan(c)) else float(np.nanmean(c)) for c in cols.T))
+        views_scores = {v: Scores(*(tuple(s[m]) for m in METRICS)) for v, s in per_view.items()}
+        out[name] = RowScores(views_scores, Scores(*mean))
     return out
 
 
-def summary_of(scored: dict[str, Any]) -> dict[str, Any]:
+def summary_of(scored: dict[str, RowScores]) -> dict[str, Any]:
     """Mean PSNR/SSIM over horizons per row, and at how many horizons the imagination beats copying the last frame."""
-    def mean(xs: list[float | None]) -> float | None:
+    def mean(xs: tuple[float | None, ...]) -> float | None:
         vals = [x for x in xs if x is not None]
         return float(np.mean(vals)) if vals else None
 
-    out = {row: {m: mean(v["mean"][m]) for m in ("psnr", "ssim")} for row, v in scored.items()}
-    im = scored["imagined"]["mean"]["psnr"]
+    out: dict[str, Any] = {row: {m: mean(getattr(v.mean, m)) for m in METRICS} for row, v in scored.items()}
+    im = scored["imagined"].mean.psnr
     for base in ("copy_last_frame", "copy_last_frame_vq"):
         out[f"horizons_beating_{base}_psnr"] = sum(
-            1 for a, b in zip(im, scored[base]["mean"]["psnr"], strict=True) if a is not None and (b is None or a > b)
+            1 for a, b in zip(im, scored[base].mean.psnr, strict=True) if a is not None and (b is None or a > b)
         )
     return out
 
@@ -154,7 +156,8 @@ def write_comparison_video(path: Path, rows: dict[str, np.ndarray], fps: int) ->
 
 def run_imagination(wm: WorldModel, episode: Episode, out: Path, temperature: float = 0.0, top_k: int | None = None,
                     seed: int | None = None, fps: int = 5) -> dict[str, Any]:
-    """Imagine the episode, score it, write strip/video/metrics into `out`; returns the metrics dict."""
+    """Imagine the episode, score it, write strip/video/metrics into `out`; returns metrics.json's content as a dict
+    (what rynn-imagine prints from; readers of the file use ImagineMetrics.load)."""
     out.mkdir(parents=True, exist_ok=True)
     views = wm.views
     true = np.stack([np.stack([wm.tok.vq.resize(episode.frames[v][h])[0] for v in views])
@@ -170,11 +173,11 @@ def run_imagination(wm: WorldModel, episode: Episode, out: Path, temperature: fl
     rows = {"true": true, "vq_recon": recon, "imagined": imagined}
     scored = horizon_metrics(true, {"imagined": imagined, "vq_recon": recon, "copy_last_frame": copy_last,
                                     "copy_last_frame_vq": copy_last_recon}, views)
-    metrics = {"horizon": len(episode.actions), "views": list(views), "image_size": wm.image_size,
-               "task": episode.first[TASK], "temperature": temperature, "top_k": top_k, "seed": seed,
-               "horizons": list(range(1, len(episode.actions) + 1)), "summary": summary_of(scored), **scored}
-    (out / METRICS_JSON).write_text(json.dumps(metrics, indent=2) + "\n")
+    horizons = tuple(range(1, len(episode.actions) + 1))
+    metrics = ImagineMetrics(len(episode.actions), tuple(views), wm.image_size, episode.first[TASK], temperature,
+                             top_k, seed, horizons, summary_of(scored), scored)
+    metrics.save(out)
     # At t = 0 the imagined line shows what the model is given: the VQ codes of the observed frame.
     write_strip(out / STRIP_PNG, {"true": first, "vq_recon": first_recon, "imagined": first_recon}, rows, views)
     write_comparison_video(out / VIDEO_MP4, rows, fps)
-    return metrics
+    return metrics.to_dict()

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 from matplotlib.figure import Figure
 
+from rynn.eval.imagine_metrics import METRICS, ImagineMetrics
 from rynn.eval.results_file import EvalResults, ResultsFileError
 
 REPORT_MD = "report.md"
@@ -67,20 +67,25 @@ def _eval_section(title: str, folder: Path) -> list[str]:
 
 def _imagine_section(folder: Path, out: Path) -> list[str]:
     """The strip and a per-horizon PSNR/SSIM table (mean over views) from rynn-imagine's metrics.json."""
-    m = json.loads((folder / "metrics.json").read_text())
-    lines = ["## World-model imagination", "", f"Task: {m['task']} (views {', '.join(m['views'])}, "
-             f"{m['image_size']} px, temperature {m['temperature']}).", "",
+    m = ImagineMetrics.load(folder)  # errors name the file and what is missing
+    lines = ["## World-model imagination", "", f"Task: {m.task} (views {', '.join(m.views)}, "
+             f"{m.image_size} px, temperature {m.temperature}).", "",
              f"![imagination strip]({_rel(folder / 'strip.png', out)})", "",
              "| horizon | imagined PSNR | imagined SSIM | copy-last PSNR | copy-last SSIM | VQ ceiling PSNR | VQ ceiling SSIM |",
              "| ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
-    for i, h in enumerate(m["horizons"]):
-        cells = [f"{m[k]['mean'][q][i]:.3f}" if q == "ssim" else f"{m[k]['mean'][q][i]:.2f}"
-                 for k in ("imagined", "copy_last_frame", "vq_recon") for q in ("psnr", "ssim")]
+    for h in m.horizons:
+        cells = [format_number(m.value(k, q, h), 3 if q == "ssim" else 2)
+                 for k in ("imagined", "copy_last_frame", "vq_recon") for q in METRICS]
         lines.append(f"| {h} | " + " | ".join(cells) + " |")
-    beat = m["summary"].get("horizons_beating_copy_last_frame_psnr")
+    beat = m.horizons_beating("copy_last_frame")
     if beat is not None:
-        lines += ["", f"Horizons where imagination beats copy-the-last-frame in PSNR: {beat} of {len(m['horizons'])}."]
+        lines += ["", f"Horizons where imagination beats copy-the-last-frame in PSNR: {beat} of {len(m.horizons)}."]
     return lines + [""]
+
+
+def format_number(x: float | None, digits: int = 3) -> str:
+    """A table cell: an absent value (a loss term with nothing to score, the PSNR of identical frames) is a dash."""
+    return "-" if x is None else f"{x:.{digits}f}"
 
 
 def _rel(path: Path, out: Path) -> str:

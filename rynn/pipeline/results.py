@@ -16,9 +16,10 @@ from typing import Any
 
 import numpy as np
 
+from rynn.eval.imagine_metrics import METRICS, METRICS_JSON, ImagineMetrics
 from rynn.eval.metrics import wilson_interval
 from rynn.eval.results_file import RESULTS_JSON, EpisodeRecord, EvalResults
-from rynn.pipeline.report import plot_losses, read_scalars
+from rynn.pipeline.report import format_number, plot_losses, read_scalars
 
 RESULTS_MD = "results.md"
 HELD_OUT_TERMS = ("action_ce", "action_l1", "image_ce")
@@ -73,15 +74,15 @@ def held_out_row(run_dir: Path, scalars: dict[str, list[tuple[int, float]]]) -> 
 
 
 def imagine_row(run: str, folders: Sequence[Path], horizons: Sequence[int] = HORIZONS) -> dict[str, Any]:
-    """Mean over episodes (and views) of PSNR/SSIM per horizon for imagined frames, copy-last and VQ ceiling."""
-    metrics = [json.loads((f / "metrics.json").read_text()) for f in folders]
+    """Mean over episodes (and views) of PSNR/SSIM per horizon for imagined frames, copy-last and VQ ceiling; an
+    episode without that row, horizon or score (an undefined PSNR) is left out of that mean."""
+    metrics = [ImagineMetrics.load(f) for f in folders]  # errors name the file and what is missing
     row: dict[str, Any] = {"name": run, "episodes": len(metrics)}
     for key in IMAGINE_ROWS:
-        for q in ("psnr", "ssim"):
+        for q in METRICS:
             per_h = []
             for h in horizons:
-                vals = [m[key]["mean"][q][m["horizons"].index(h)] for m in metrics
-                        if key in m and h in m["horizons"] and m[key]["mean"][q][m["horizons"].index(h)] is not None]
+                vals = [v for m in metrics if (v := m.value(key, q, h)) is not None]
                 per_h.append(float(np.mean(vals)) if vals else None)
             row[f"{key}/{q}"] = per_h
     return row
@@ -89,10 +90,6 @@ def imagine_row(run: str, folders: Sequence[Path], horizons: Sequence[int] = HOR
 
 def _pct(x: float) -> str:
     return f"{100 * x:.1f}"
-
-
-def _num(x: float | None, digits: int = 3) -> str:
-    return "-" if x is None else f"{x:.{digits}f}"
 
 
 def collect(out: Path, scalars: dict[str, dict] | None = None) -> dict[str, list[dict[str, Any]]]:
@@ -107,7 +104,7 @@ def collect(out: Path, scalars: dict[str, dict] | None = None) -> dict[str, list
             runs.append(held_out_row(d, scalars[d.name]))
     imagine = []
     for d in sorted((out / "imagine").glob("*")):
-        eps = sorted(e for e in d.glob("*") if (e / "metrics.json").is_file())
+        eps = sorted(e for e in d.glob("*") if (e / METRICS_JSON).is_file())
         if eps:
             imagine.append(imagine_row(d.name, eps))
     return {"evals": evals, "runs": runs, "imagine": imagine}
@@ -126,14 +123,14 @@ def markdown(tables: dict[str, list[dict[str, Any]]], horizons: Sequence[int] = 
     lines += ["", "## Held-out losses (last evaluation of each run)", "",
               "| run | steps | " + " | ".join(HELD_OUT_TERMS) + " |", "| --- | ---: |" + " ---: |" * len(HELD_OUT_TERMS)]
     for r in tables["runs"]:
-        lines.append(f"| {r['name']} | {r['step']} | " + " | ".join(_num(r[t]) for t in HELD_OUT_TERMS) + " |")
+        lines.append(f"| {r['name']} | {r['step']} | " + " | ".join(format_number(r[t]) for t in HELD_OUT_TERMS) + " |")
     header = [f"{label} PSNR" for label in IMAGINE_LABELS] + [f"{label} SSIM" for label in IMAGINE_LABELS]
     lines += ["", "## World-model imagination (mean over episodes and views)", "",
               "| run | horizon | " + " | ".join(header) + " | episodes |", "| --- | ---: |" + " ---: |" * 9]
     for r in tables["imagine"]:
         for i, h in enumerate(horizons):
-            cells = [_num(r[f"{k}/psnr"][i], 2) for k in IMAGINE_ROWS]
-            cells += [_num(r[f"{k}/ssim"][i]) for k in IMAGINE_ROWS]
+            cells = [format_number(r[f"{k}/psnr"][i], 2) for k in IMAGINE_ROWS]
+            cells += [format_number(r[f"{k}/ssim"][i]) for k in IMAGINE_ROWS]
             lines.append(f"| {r['name']} | {h} | " + " | ".join(cells) + f" | {r['episodes']} |")
     return "\n".join(lines) + "\n"
 
