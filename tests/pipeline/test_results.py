@@ -4,6 +4,7 @@ import json
 
 import pytest
 
+from rynn.eval.imagine_metrics import ImagineMetrics, RowScores, Scores
 from rynn.eval.metrics import wilson_interval
 from rynn.eval.results_file import EpisodeRecord, EvalResults
 from rynn.pipeline.results import collect, markdown, policy_name, write_results
@@ -22,14 +23,15 @@ def write_eval(folder, policy, mode, successes, init0=40, suites=("spatial",)):
 
 def write_imagine(folder, imagined, copy_last, ceiling):
     folder.mkdir(parents=True)
-    horizons = list(range(1, len(imagined) + 1))
+    horizons = tuple(range(1, len(imagined) + 1))
 
     def block(v):
-        return {"mean": {"psnr": v, "ssim": [x / 100 for x in v]}}
+        scores = Scores(tuple(v), tuple(x / 100 for x in v))
+        return RowScores({"agentview": scores}, scores)
 
-    (folder / "metrics.json").write_text(json.dumps({
-        "horizons": horizons, "imagined": block(imagined), "copy_last_frame": block(copy_last),
-        "copy_last_frame_vq": block([c - 1 for c in copy_last]), "vq_recon": block(ceiling)}))
+    rows = {"imagined": block(imagined), "vq_recon": block(ceiling), "copy_last_frame": block(copy_last),
+            "copy_last_frame_vq": block([c - 1 for c in copy_last])}
+    ImagineMetrics(len(horizons), ("agentview",), 64, "t", 0.0, None, None, horizons, {}, rows).save(folder)
 
 
 def write_run(folder, values, terms=("action_ce", "action_l1", "image_ce")):
