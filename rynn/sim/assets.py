@@ -143,7 +143,7 @@ def _stove(name: str, rgb: tuple) -> str:
             f'rgba="{_rgba(BURNER_OFF)}"/>{knob}</body>')
 
 
-KINDS: dict[str, Kind] = {k.name: k for k in (
+OBJECT_KINDS: dict[str, Kind] = {k.name: k for k in (
     Kind("block", _block, "red", True, footprint=0.045, radius=0.029, rest_z=0.02, bottom=0.02, grasp_z=0.0,
          yaw_period=np.pi / 2, support=Area("circle", (0.02,), z_low=0.02)),
     Kind("cylinder", _cylinder, "green", True, footprint=0.045, radius=0.02, rest_z=0.035, bottom=0.035, grasp_z=0.005,

@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 
 from rynn.constants import ACTION_DIM, DEFAULT_IMAGE_SIZE, GRIPPER, VIEWS
-from rynn.sim.assets import BURNER_OFF, BURNER_ON, KINDS
+from rynn.sim.assets import BURNER_OFF, BURNER_ON, OBJECT_KINDS
 from rynn.sim.init_states import NUM_INIT_STATES, init_state
 from rynn.sim.perturb import Perturbation, Perturber
 from rynn.sim.perturb_geometry import DISTRACTOR_KINDS, distractor_body, distractor_xml
@@ -96,7 +96,7 @@ class RynnEnv(gym.Env):
         self._object_slots = load_suite(suite).object_slots
         self._seg_lut = self._segmentation_lut()
         self._burners = {e.name: self.model.geom(f"{e.name}/burner").id
-                         for e in self.task_spec.entities if KINDS[e.kind].knob}
+                         for e in self.task_spec.entities if OBJECT_KINDS[e.kind].knob}
         self._renderer: mujoco.Renderer | None = None
         self.observation_space = self._make_obs_space()
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)

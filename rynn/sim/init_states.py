@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rynn.sim.assets import KINDS
+from rynn.sim.assets import OBJECT_KINDS
 from rynn.sim.scene import GRIPPER_HOME
 from rynn.sim.spec import TaskSpec
 
@@ -55,7 +55,7 @@ def _try_place(task: TaskSpec, rng: np.random.Generator) -> dict[str, tuple[floa
     placed: list[tuple[float, float, float]] = []  # (x, y, footprint radius)
     poses = {}
     for e in task.entities:
-        r = KINDS[e.kind].footprint
+        r = OBJECT_KINDS[e.kind].footprint
         for _ in range(50):
             x = rng.uniform(e.region[0], e.region[1])
             y = rng.uniform(e.region[2], e.region[3])

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
-from rynn.sim.assets import COLORS, DRAWER_TRAVEL, KINDS
+from rynn.sim.assets import COLORS, DRAWER_TRAVEL, OBJECT_KINDS
 from rynn.sim.scene import TABLE_TOP
 from rynn.sim.spec import TABLE_XY, TaskSpec
 from rynn.sim.world import yaw_quat
@@ -33,7 +33,7 @@ DRAWER_SWEEP = DRAWER_TRAVEL + 0.17  # the drawer front and the hand pulling it 
 LAYOUT_TRIES = 20  # shifts tried per fixture; a fixture none of whose shifts keeps the footprints apart stays put
 # Kinds the object_size factor scales: the articulated fixtures keep their size, because their handle and knob
 # positions are constants the experts and the predicates share (rynn.sim.assets.DRAWER_HANDLE, the knob body).
-SIZED_KINDS = tuple(k for k, kind in KINDS.items() if not (kind.drawer or kind.knob))
+SIZED_KINDS = tuple(k for k, kind in OBJECT_KINDS.items() if not (kind.drawer or kind.knob))
 
 
 def distractor_body(slot: int, kind: str) -> str:
@@ -44,7 +44,7 @@ def distractor_body(slot: int, kind: str) -> str:
 def distractor_xml(count: int) -> str:
     """MJCF bodies of `count` distractor slots, one body of every DISTRACTOR_KINDS each (grey until an episode
     colours them); empty for count 0 so that the clean scene is unchanged."""
-    return "".join(KINDS[kind].build(distractor_body(slot, kind), COLORS["grey"])
+    return "".join(OBJECT_KINDS[kind].build(distractor_body(slot, kind), COLORS["grey"])
                    for slot in range(count) for kind in DISTRACTOR_KINDS)
 
 
@@ -65,9 +65,9 @@ def _keep_out(env: RynnEnv, radius: float) -> list[tuple[np.ndarray, np.ndarray,
     out = []
     for e in task.entities:
         p = w.pos(e.name)[:2]
-        r = KINDS[e.kind].footprint + radius + DISTRACTOR_CLEARANCE
+        r = OBJECT_KINDS[e.kind].footprint + radius + DISTRACTOR_CLEARANCE
         end = p
-        if KINDS[e.kind].drawer:
+        if OBJECT_KINDS[e.kind].drawer:
             end = w.to_world(e.name, [0.0, -DRAWER_SWEEP, 0.0])[:2]
         out.append((p, end, r))
     for goal in task.goal:
@@ -80,7 +80,7 @@ def _keep_out(env: RynnEnv, radius: float) -> list[tuple[np.ndarray, np.ndarray,
 def _outside_regions(env: RynnEnv, xy: np.ndarray, radius: float) -> bool:
     """Whether xy is clear of every entity's init region grown by `radius` (where any init state may put it)."""
     for e in env.task_spec.entities:
-        grow = radius + KINDS[e.kind].footprint
+        grow = radius + OBJECT_KINDS[e.kind].footprint
         x0, x1, y0, y1 = e.region
         if x0 - grow <= xy[0] <= x1 + grow and y0 - grow <= xy[1] <= y1 + grow:
             return False
@@ -100,7 +100,7 @@ def apply_distractors(env: RynnEnv, rng: np.random.Generator, p: dict[str, Any])
         kind = str(rng.choice(DISTRACTOR_KINDS))
         rgb = COLORS[str(rng.choice(colours))]
         yaw = float(rng.uniform(-np.pi, np.pi))
-        r = KINDS[kind].footprint
+        r = OBJECT_KINDS[kind].footprint
         keep_out = _keep_out(env, r)
         for _ in range(DISTRACTOR_TRIES):
             xy = rng.uniform(DISTRACTOR_XY[::2], DISTRACTOR_XY[1::2])
@@ -111,7 +111,7 @@ def apply_distractors(env: RynnEnv, rng: np.random.Generator, p: dict[str, Any])
             continue  # no free spot: this slot stays parked
         body = env.distractor_bodies[slot][kind]
         adr = _free_adr(m, body)
-        d.qpos[adr: adr + 3] = (*xy, TABLE_TOP + KINDS[kind].rest_z)
+        d.qpos[adr: adr + 3] = (*xy, TABLE_TOP + OBJECT_KINDS[kind].rest_z)
         d.qpos[adr + 3: adr + 7] = yaw_quat(yaw)
         m.geom_rgba[m.body_geomadr[body]: m.body_geomadr[body] + m.body_geomnum[body], :3] = rgb
         placed.append((xy, r))
@@ -121,7 +121,7 @@ def apply_distractors(env: RynnEnv, rng: np.random.Generator, p: dict[str, Any])
         for kind, body in bodies.items():
             if chosen.get(slot) != kind:
                 adr = _free_adr(m, body)
-                d.qpos[adr: adr + 3] = (*next(spots), FLOOR_Z + KINDS[kind].rest_z)
+                d.qpos[adr: adr + 3] = (*next(spots), FLOOR_Z + OBJECT_KINDS[kind].rest_z)
                 d.qpos[adr + 3: adr + 7] = (1.0, 0.0, 0.0, 0.0)
     mujoco.mj_forward(m, d)
 
@@ -129,7 +129,7 @@ def apply_distractors(env: RynnEnv, rng: np.random.Generator, p: dict[str, Any])
 def _set_pose(env: RynnEnv, name: str, xy: np.ndarray, yaw: float) -> None:
     m, d = env.model, env.data
     body = env.world.body[name]
-    if KINDS[env.task_spec.entity(name).kind].movable:
+    if OBJECT_KINDS[env.task_spec.entity(name).kind].movable:
         adr = _free_adr(m, body)
         d.qpos[adr: adr + 2] = xy
         d.qpos[adr + 3: adr + 7] = yaw_quat(yaw)
@@ -143,7 +143,7 @@ def layout_keeps(task: TaskSpec, name: str) -> bool:
     """Whether the layout factor leaves entity `name` where the init state put it: every object the task moves
     (the first argument of a goal predicate) and every small graspable object (blocks, cylinders), so that a spatial
     task's referent keeps its relation; fixtures and the other receptacles (plate, bowl) shift."""
-    kind = KINDS[task.entity(name).kind]
+    kind = OBJECT_KINDS[task.entity(name).kind]
     moved_by_task = any(p.name in ("On", "In") and p.args[0] == name for p in task.goal)
     return moved_by_task or (kind.movable and kind.yaw_period > 0 and kind.container is None)
 
@@ -157,9 +157,9 @@ def apply_layout(env: RynnEnv, rng: np.random.Generator, p: dict[str, Any]) -> N
     for e in task.entities:
         if layout_keeps(task, e.name):
             continue
-        kind = KINDS[e.kind]
+        kind = OBJECT_KINDS[e.kind]
         xy, yaw = w.pos(e.name)[:2], w.yaw(e.name)
-        others = [(w.pos(o.name)[:2], KINDS[o.kind].footprint) for o in task.entities if o.name != e.name]
+        others = [(w.pos(o.name)[:2], OBJECT_KINDS[o.kind].footprint) for o in task.entities if o.name != e.name]
         for _ in range(LAYOUT_TRIES):
             new = xy + rng.choice([-1.0, 1.0], 2) * rng.uniform(*p["xy"], size=2)
             turn = 0.0 if kind.movable else float(np.radians(rng.choice([-1.0, 1.0]) * rng.uniform(*p["yaw_deg"])))
@@ -195,6 +195,6 @@ def apply_object_size(env: RynnEnv, rng: np.random.Generator, p: dict[str, Any])
         body = w.body[e.name]
         _scale_body(m, body, s)
         w.scale[e.name] = s  # the predicates judge the object by its scaled size
-        if KINDS[e.kind].movable:
-            d.qpos[_free_adr(m, body) + 2] += (s - 1.0) * KINDS[e.kind].bottom
+        if OBJECT_KINDS[e.kind].movable:
+            d.qpos[_free_adr(m, body) + 2] += (s - 1.0) * OBJECT_KINDS[e.kind].bottom
     mujoco.mj_forward(m, d)

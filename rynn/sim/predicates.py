@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rynn.sim.assets import DRAWER_TRAVEL, KINDS
+from rynn.sim.assets import DRAWER_TRAVEL, OBJECT_KINDS
 from rynn.sim.spec import Predicate
 from rynn.sim.world import World
 
@@ -27,7 +27,7 @@ def _released(world: World, name: str) -> bool:
 
 def _bottom(world: World, obj: str, local_z: float) -> float:
     """Height of `obj`'s lowest point, given its origin's height `local_z`, at the object's own (scaled) size."""
-    return local_z - KINDS[world.task.entity(obj).kind].bottom * world.scale[obj]
+    return local_z - OBJECT_KINDS[world.task.entity(obj).kind].bottom * world.scale[obj]
 
 
 def on(world: World, obj: str, support: str) -> bool:
@@ -35,7 +35,7 @@ def on(world: World, obj: str, support: str) -> bool:
 
     A body scaled about its origin (the object_size perturbation, `world.scale`) has its area and surface height
     scaled with it: the point is compared in the clean body's units, the heights at the scaled size."""
-    area = KINDS[world.task.entity(support).kind].support
+    area = OBJECT_KINDS[world.task.entity(support).kind].support
     s = world.scale[support]
     local = world.to_local(support, world.pos(obj))
     bottom = _bottom(world, obj, local[2])
@@ -47,7 +47,7 @@ def on(world: World, obj: str, support: str) -> bool:
 def inside(world: World, obj: str, container: str) -> bool:
     """`obj`'s centre lies inside `container`'s inner area and its bottom between the floor and the rim (both at
     the container's scaled size, as in `on`)."""
-    kind = KINDS[world.task.entity(container).kind]
+    kind = OBJECT_KINDS[world.task.entity(container).kind]
     area, s = kind.container, world.scale[container]
     local = world.to_local(container, world.pos(obj), kind.container_body)
     bottom = _bottom(world, obj, local[2])

@@ -8,7 +8,7 @@ from __future__ import annotations
 import mujoco
 
 from rynn.constants import VIEWS
-from rynn.sim.assets import COLORS, KINDS
+from rynn.sim.assets import COLORS, OBJECT_KINDS
 from rynn.sim.spec import TaskSpec
 
 TIMESTEP = 0.002  # physics step (s)
@@ -86,7 +86,7 @@ _FOOTER = f"""
 def scene_xml(task: TaskSpec, extra_bodies: str = "") -> str:
     """The MJCF text of `task`'s scene; objects start at the origin and are placed by an init state.
     `extra_bodies` (MJCF) goes after them: the distractors of rynn.sim.perturb_geometry, empty for the clean scene."""
-    bodies = "".join(KINDS[e.kind].build(e.name, COLORS[e.color]) for e in task.entities) + extra_bodies
+    bodies = "".join(OBJECT_KINDS[e.kind].build(e.name, COLORS[e.color]) for e in task.entities) + extra_bodies
     world = f"""
   <worldbody>
     <light name="sun" directional="true" castshadow="false" pos="0 0 2" dir="0.2 0.3 -1" diffuse="0.4 0.4 0.4"/>

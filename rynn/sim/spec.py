@@ -16,7 +16,7 @@ from typing import Any
 import yaml
 
 from rynn.constants import STATE_DIM
-from rynn.sim.assets import COLORS, KINDS
+from rynn.sim.assets import COLORS, OBJECT_KINDS
 
 SUITES = ("spatial", "object", "goal", "long")
 SUITES_DIR_ENV = "RYNN_SUITES_DIR"  # overrides where the suite YAML files are read from
@@ -166,9 +166,9 @@ def _parse_scene(raw: Any, where: str) -> tuple[EntitySpec, ...]:
 def _parse_entity(name: str, raw: Any, where: str) -> EntitySpec:
     _expect_keys(raw, {"kind"}, where, frozenset({"color", "region", "pos", "yaw", "joint"}))
     kind = raw["kind"]
-    if kind not in KINDS:
-        raise SuiteError(f"{where}: unknown kind {kind!r}; valid kinds: {sorted(KINDS)}")
-    color = raw.get("color", KINDS[kind].default_color)
+    if kind not in OBJECT_KINDS:
+        raise SuiteError(f"{where}: unknown kind {kind!r}; valid kinds: {sorted(OBJECT_KINDS)}")
+    color = raw.get("color", OBJECT_KINDS[kind].default_color)
     if color not in COLORS:
         raise SuiteError(f"{where}: unknown color {color!r}; valid colors: {sorted(COLORS)}")
     if ("region" in raw) == ("pos" in raw):
@@ -227,7 +227,7 @@ def _parse_predicate(raw: Any, entities: dict[str, EntitySpec], where: str) -> P
     for arg, prop in zip(args, needs):
         if arg not in entities:
             raise SuiteError(f"{where}: unknown entity {arg!r}; valid: {sorted(entities)}")
-        kind = KINDS[entities[arg].kind]
+        kind = OBJECT_KINDS[entities[arg].kind]
         if not getattr(kind, prop):
             raise SuiteError(f"{where}: {arg!r} is a {entities[arg].kind}, which has no {prop!r} "
                              f"(needed as argument of {name})")

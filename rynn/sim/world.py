@@ -8,7 +8,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from rynn.sim.assets import KINDS
+from rynn.sim.assets import OBJECT_KINDS
 from rynn.sim.init_states import InitState
 from rynn.sim.scene import TABLE_HALF, TABLE_THICKNESS, TABLE_TOP
 from rynn.sim.spec import TaskSpec
@@ -37,7 +37,7 @@ class World:
         self.finger_geoms = {model.geom("finger_left").id, model.geom("finger_right").id}
         self.joint = {}  # entity -> qpos address of its articulation (drawer slide / knob hinge)
         for e in task.entities:
-            kind = KINDS[e.kind]
+            kind = OBJECT_KINDS[e.kind]
             if kind.drawer or kind.knob:
                 jname = f"{e.name}/slide" if kind.drawer else f"{e.name}/hinge"
                 self.joint[e.name] = model.jnt_qposadr[model.joint(jname).id]
@@ -105,7 +105,7 @@ class World:
         """Height of the lowest point of any movable entity's geoms (boxes and cylinders, in any orientation);
         with `over_table`, only geoms over the table top and above its underside count (an object pushed off the
         edge may fall to the floor; one that sinks into the table top is a physics failure)."""
-        movable = [i for i, e in enumerate(self.task.entities) if KINDS[e.kind].movable]
+        movable = [i for i, e in enumerate(self.task.entities) if OBJECT_KINDS[e.kind].movable]
         lowest = TABLE_TOP
         for g in np.flatnonzero(np.isin(self.entity_of_geom, movable)):
             xyz = self.data.geom_xpos[g]
@@ -127,7 +127,7 @@ class World:
         mujoco.mj_resetData(m, d)
         for e in self.task.entities:
             x, y, yaw = state.poses[e.name]
-            kind = KINDS[e.kind]
+            kind = OBJECT_KINDS[e.kind]
             if kind.movable:
                 adr = m.jnt_qposadr[m.body_jntadr[self.body[e.name]]]
                 d.qpos[adr: adr + 3] = (x, y, TABLE_TOP + kind.rest_z)

@@ -20,7 +20,7 @@ import numpy as np
 from rynn.config import from_dict, to_dict
 from rynn.constants import GRIPPER
 
-KINDS = ("state", "action")
+BIN_KINDS = ("state", "action")
 CONFIG_FILE = "config.json"
 STATS_FILE = "stats.json"
 _EPS = 1e-8
@@ -72,8 +72,8 @@ class StateActionTokenizer:
     def __init__(self, config: StateActionConfig, stats: dict[str, Stats]):
         self.config = config
         self.stats = stats
-        self.clip_counts = {k: 0 for k in KINDS}
-        for kind in KINDS:
+        self.clip_counts = {k: 0 for k in BIN_KINDS}
+        for kind in BIN_KINDS:
             if kind not in stats:
                 raise ValueError(f"missing statistics for {kind!r}; have {sorted(stats)}")
 
@@ -187,7 +187,7 @@ class StateActionTokenizer:
     # ---- helpers ------------------------------------------------------------------------------------------
     def _stats(self, kind: str) -> Stats:
         if kind not in self.stats:
-            raise KeyError(f"unknown kind {kind!r}; expected one of {KINDS}")
+            raise KeyError(f"unknown kind {kind!r}; expected one of {BIN_KINDS}")
         return self.stats[kind]
 
     def _check_dims(self, kind: str, x: np.ndarray) -> np.ndarray:

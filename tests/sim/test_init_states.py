@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import rynn.sim as rs
-from rynn.sim.assets import KINDS
+from rynn.sim.assets import OBJECT_KINDS
 from rynn.sim.init_states import init_state
 
 # sha256 of rounded init states; a change in the sampler or a suite file's regions changes these on purpose only.
@@ -47,7 +47,7 @@ def test_placements_inside_regions_without_overlap(suite):
             for i, e in enumerate(task.entities):
                 for f in task.entities[i + 1:]:
                     d = np.hypot(poses[e.name][0] - poses[f.name][0], poses[e.name][1] - poses[f.name][1])
-                    assert d >= KINDS[e.kind].footprint + KINDS[f.kind].footprint - 1e-9, (task.name, e.name, f.name)
+                    assert d >= OBJECT_KINDS[e.kind].footprint + OBJECT_KINDS[f.kind].footprint - 1e-9, (task.name, e.name, f.name)
 
 
 def test_init_state_index_out_of_range():

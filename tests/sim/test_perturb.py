@@ -10,7 +10,7 @@ from rynn.constants import VIEWS
 from rynn.eval.harness import SimEnvFactory
 from rynn.sim.env import WORKSPACE
 from rynn.sim.experts.rollout import run_expert
-from rynn.sim.assets import KINDS
+from rynn.sim.assets import OBJECT_KINDS
 from rynn.sim.init_states import init_state
 from rynn.sim.perturb import FACTORS, LEVELS, Perturbation, load_factor
 from rynn.sim.perturb_geometry import DISTRACTOR_CLEARANCE, SIZED_KINDS, layout_keeps
@@ -192,7 +192,7 @@ def test_distractors_are_extra_bodies_that_no_task_knows():
     for b in on_table:  # clear of every task object
         for name, e in zip(env.entity_names, env.task_spec.entities):
             gap = np.linalg.norm(env.data.xpos[b][:2] - env.world.pos(name)[:2])
-            assert gap >= KINDS[e.kind].footprint + DISTRACTOR_CLEARANCE, name
+            assert gap >= OBJECT_KINDS[e.kind].footprint + DISTRACTOR_CLEARANCE, name
     seg = obs[f"{AGENTVIEW}_segmentation"]
     assert seg.max() <= len(env.entity_names) + 1
     moved = obs[AGENTVIEW] != c_obs[AGENTVIEW]
@@ -228,7 +228,7 @@ def test_layout_keeps_every_block_cylinder_and_object_the_task_moves(suite, task
     kept = {e.name for e in spec.entities if layout_keeps(spec, e.name)}
     assert {e.name for e in spec.entities if e.kind in ("block", "cylinder")} <= kept
     assert {p.args[0] for p in spec.goal if p.name in ("On", "In")} <= kept
-    assert not kept & {e.name for e in spec.entities if not KINDS[e.kind].movable}  # fixtures always shift
+    assert not kept & {e.name for e in spec.entities if not OBJECT_KINDS[e.kind].movable}  # fixtures always shift
 
 
 def test_object_size_scales_the_objects_and_nothing_else():
@@ -252,7 +252,7 @@ def test_object_size_scales_the_objects_and_nothing_else():
 
 def test_predicates_judge_a_scaled_object_by_its_own_size():
     env, _, _ = reset(suite="long", task=5, init=9, render=False, perturbation=Perturbation(("object_size",), 3, seed=0))
-    movable = [e for e in env.task_spec.entities if KINDS[e.kind].movable and e.kind in SIZED_KINDS]
+    movable = [e for e in env.task_spec.entities if OBJECT_KINDS[e.kind].movable and e.kind in SIZED_KINDS]
     assert any(abs(env.world.scale[e.name] - 1.0) >= 0.1 for e in movable)
     for e in movable:  # every scaled object rests on the table: its scaled bottom is at the table top
         z = env.world.pos(e.name)[2]
@@ -284,7 +284,7 @@ def test_object_size_matches_compiling_the_scaled_body():
     body = env.world.body[name]
     g0, ng = m.body_geomadr[body], m.body_geomnum[body]
     s = m.geom_size[g0, 0] / build_model(env.task_spec).geom_size[g0, 0]
-    spec = mujoco.MjSpec.from_string(f"<mujoco><worldbody>{KINDS['basket'].build('o', (1, 1, 1))}</worldbody></mujoco>")
+    spec = mujoco.MjSpec.from_string(f"<mujoco><worldbody>{OBJECT_KINDS['basket'].build('o', (1, 1, 1))}</worldbody></mujoco>")
     for geom in spec.geoms:
         geom.size, geom.pos = np.array(geom.size) * s, np.array(geom.pos) * s
     ref = spec.compile()

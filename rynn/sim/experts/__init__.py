@@ -12,9 +12,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from rynn.sim.assets import KINDS
+from rynn.sim.assets import OBJECT_KINDS
 from rynn.sim.experts.control import OPEN, Target, action_towards
-from rynn.sim.experts.fixtures import close_drawer, open_drawer, turn_knob
+from rynn.sim.experts.articulated import close_drawer, open_drawer, turn_knob
 from rynn.sim.experts.machine import Skill
 from rynn.sim.experts.pick_place import pick_place, push
 from rynn.sim.predicates import holds
@@ -28,7 +28,7 @@ def skill_for(world: World, p: Predicate) -> Skill:
     """The skill that makes predicate `p` true."""
     if p.name == "On":
         obj, dest = p.args
-        if KINDS[world.task.entity(dest).kind].name == "mat" and not KINDS[world.task.entity(obj).kind].yaw_period:
+        if OBJECT_KINDS[world.task.entity(dest).kind].name == "mat" and not OBJECT_KINDS[world.task.entity(obj).kind].yaw_period:
             return push(world, obj, dest)
         return pick_place(world, obj, dest, "on")
     if p.name == "In":

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rynn.sim.assets import KINDS, PLATE_RADIUS
+from rynn.sim.assets import OBJECT_KINDS, PLATE_RADIUS
 from rynn.sim.experts.control import CLOSED, OPEN, Target, creep, nearest_yaw, reached
 from rynn.sim.experts.machine import Phase, Skill, hold
 from rynn.sim.scene import FINGER_OPEN, FINGER_TIP, FINGER_WIDTH
@@ -20,12 +20,12 @@ WIDE = 0.06  # containers at least this wide (half size, m) get several drop poi
 
 def travel_height(world: World) -> float:
     """Height the eef moves at between objects: clears the cabinet when the scene has one."""
-    return 0.22 if any(KINDS[e.kind].drawer for e in world.task.entities) else 0.14
+    return 0.22 if any(OBJECT_KINDS[e.kind].drawer for e in world.task.entities) else 0.14
 
 
 def place_point(world: World, dest: str, mode: str) -> tuple[np.ndarray, float]:
     """World xy of where an object is dropped on/in `dest`, and the world height of the surface it lands on."""
-    kind = KINDS[world.task.entity(dest).kind]
+    kind = OBJECT_KINDS[world.task.entity(dest).kind]
     if mode == "on":
         area = kind.support
         p = world.to_world(dest, [*area.center, area.z_low])
@@ -43,14 +43,14 @@ def free_spot(world: World, obj: str, dest: str, xy: np.ndarray, yaw: float) -> 
     """Drop point in a wide container: its centre, or, if something lies in it already, the point farthest
     from those objects among the centre and two points off it along the palm (the fingers open across the
     palm, so an offset that way would push them into a wall)."""
-    kind = KINDS[world.task.entity(dest).kind]
+    kind = OBJECT_KINDS[world.task.entity(dest).kind]
     area = kind.container
     if area is None or area.shape != "box" or min(area.size) < WIDE or kind.drawer:
         return xy
-    inside = [e.name for e in world.task.entities if KINDS[e.kind].movable and e.name != obj
+    inside = [e.name for e in world.task.entities if OBJECT_KINDS[e.kind].movable and e.name != obj
               and area.contains(world.to_local(dest, world.pos(e.name))[:2])]
     others = [world.pos(name)[:2] for name in inside]
-    reach = min(SPOT_OFFSET, min(area.size) - KINDS[world.task.entity(obj).kind].radius - 0.01)
+    reach = min(SPOT_OFFSET, min(area.size) - OBJECT_KINDS[world.task.entity(obj).kind].radius - 0.01)
     if not others or reach <= 0:
         return xy
     along = np.array([np.cos(yaw), np.sin(yaw)])
@@ -60,8 +60,8 @@ def free_spot(world: World, obj: str, dest: str, xy: np.ndarray, yaw: float) -> 
 
 def pick_place(world: World, obj: str, dest: str, mode: str) -> Skill:
     """Grasp `obj` from above, carry it at travel height and release it on (`mode='on'`) or in `dest`."""
-    kind = KINDS[world.task.entity(obj).kind]
-    dest_kind = KINDS[world.task.entity(dest).kind]
+    kind = OBJECT_KINDS[world.task.entity(obj).kind]
+    dest_kind = OBJECT_KINDS[world.task.entity(dest).kind]
     preferred = world.yaw(dest) + np.pi / 2 if dest_kind.drawer and mode == "in" else 0.0
     zt = travel_height(world)
     narrow = mode == "in" and min(dest_kind.container.size) < FINGER_OPEN + FINGER_WIDTH
