@@ -12,10 +12,11 @@ identical frames is null. Files from before the VQ copy-last baseline lack `copy
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from rynn.eval.results_file import read_json, write_json
 
 METRICS_JSON = "metrics.json"
 METRICS = ("psnr", "ssim")
@@ -138,21 +139,12 @@ class ImagineMetrics:
                    data["top_k"], data["seed"], tuple(horizons), data["summary"], rows)
 
     def save(self, folder: str | Path) -> Path:
-        path = Path(folder) / METRICS_JSON
-        path.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
-        return path
+        return write_json(folder, METRICS_JSON, self.to_dict())
 
     @classmethod
     def load(cls, folder: str | Path) -> ImagineMetrics:
         """The metrics.json of a rynn-imagine folder (or the file itself)."""
-        path = Path(folder)
-        path = path / METRICS_JSON if path.is_dir() or not path.suffix else path
-        if not path.is_file():
-            raise ImagineMetricsError(f"expected {path} (written by rynn-imagine)")
-        try:
-            data = json.loads(path.read_text())
-        except json.JSONDecodeError as exc:
-            raise ImagineMetricsError(f"{path} is not JSON: {exc}") from exc
+        path, data = read_json(folder, METRICS_JSON, "rynn-imagine", ImagineMetricsError)
         return cls.from_dict(data, str(path))
 
 

@@ -22,6 +22,26 @@ class ResultsFileError(ValueError):
     """A results.json that is missing, not JSON, or not what rynn-eval writes; the message names the file."""
 
 
+def write_json(folder: str | Path, name: str, data: dict[str, Any]) -> Path:
+    """Write `data` as `folder/name`, indented, with a final newline (the format of every rynn JSON file)."""
+    path = Path(folder) / name
+    path.write_text(json.dumps(data, indent=2) + "\n")
+    return path
+
+
+def read_json(folder: str | Path, name: str, writer: str, error: type[ValueError]) -> tuple[Path, Any]:
+    """(path, parsed JSON) of `folder/name` (or of the file `folder` itself); `error` names the file and says
+    which command writes it when it is missing or not JSON."""
+    path = Path(folder)
+    path = path / name if path.is_dir() or not path.suffix else path
+    if not path.is_file():
+        raise error(f"expected {path} (written by {writer})")
+    try:
+        return path, json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise error(f"{path} is not JSON: {exc}") from exc
+
+
 @dataclass(frozen=True)
 class EpisodeRecord:
     """One evaluated episode as results.json stores it."""
@@ -71,21 +91,12 @@ class EvalResults:
         return data
 
     def save(self, folder: str | Path) -> Path:
-        path = Path(folder) / RESULTS_JSON
-        path.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
-        return path
+        return write_json(folder, RESULTS_JSON, self.to_dict())
 
     @classmethod
     def load(cls, folder: str | Path) -> EvalResults:
         """The results.json of an evaluation folder (or the file itself)."""
-        path = Path(folder)
-        path = path / RESULTS_JSON if path.is_dir() or not path.suffix else path
-        if not path.is_file():
-            raise ResultsFileError(f"expected {path} (written by rynn-eval)")
-        try:
-            data = json.loads(path.read_text())
-        except json.JSONDecodeError as exc:
-            raise ResultsFileError(f"{path} is not JSON: {exc}") from exc
+        path, data = read_json(folder, RESULTS_JSON, "rynn-eval", ResultsFileError)
         missing = [k for k in ("config", "summary", "episodes") if not isinstance(data, dict) or k not in data]
         if missing:
             raise ResultsFileError(f"{path} lacks {missing}: not a rynn-eval results file")
