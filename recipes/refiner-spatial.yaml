@@ -20,7 +20,7 @@ vars:
   eval_seed: 7
   workers: 1
   long_episodes: 30              # stage2_long: init states 0..29 of every task
-  stage2_long_steps: 4500
+  stage2_long_steps: 3000
   perturbed_episodes: 2          # per task and factor: 20 episodes a factor row, as the robustness table has
   level: 2
   accelerate_config: recipes/accelerate/cpu.yaml
