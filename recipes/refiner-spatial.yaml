@@ -21,7 +21,7 @@ vars:
   workers: 1
   long_episodes: 30              # stage2_long: init states 0..29 of every task
   stage2_long_steps: 3000
-  perturbed_episodes: 2          # per task and factor: 20 episodes a factor row, as the robustness table has
+  perturbed_episodes: 1          # per task and factor: 10 episodes a factor row, 100 over the ten factors
   level: 2
   accelerate_config: recipes/accelerate/cpu.yaml
 stages:
