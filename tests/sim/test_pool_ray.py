@@ -39,7 +39,7 @@ def test_a_dying_actor_costs_only_the_item_that_kills_it(ray_backend):
     out = list(ordered_map(list(range(8)), SquareOrDie(deadly=(2, 5)), 2, on_death=lambda i: died.append(i) or -1,
                            per_worker=2, max_pending=4, backend=ray_backend))
     assert out == [0, 1, -1, 9, 16, -1, 36, 49]
-    assert died == [2, 5]
+    assert sorted(died) == [2, 5]  # actors run in parallel: which death is confirmed first is a matter of timing
 
 
 def test_the_recorder_runs_on_ray_even_with_one_worker(ray_backend):
