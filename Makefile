@@ -43,8 +43,12 @@ test-fast: setup
 demo: setup
 	$(VENV)/bin/rynn-demo recipes/demo.yaml
 
+# The speed and memory figures, each measured side by side in one run (a few minutes in all). The other scripts in
+# benchmarks/ are measurements of a trained run or of the suite (a checkpoint argument, or tens of minutes); each
+# says how to run it in its docstring, and the doc that quotes it names the command.
+BENCH := mask_speed tokenizer_speed train_speed inference_speed decode_passes imagine_speed sim_speed gpu_check
 bench: setup
-	@for b in benchmarks/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+	@for b in $(BENCH); do echo "== benchmarks/$$b.py"; $(PY) -m benchmarks.$$b || exit 1; done
 
 # The GPU check (benchmarks/gpu_check.py, at most 10 minutes): training speed and MFU of base-gpu in bf16, the
 # flex_attention path, DDP on 2 GPUs and the chameleon-7b sizes under FSDP where the GPUs allow; without a GPU it
