@@ -34,6 +34,7 @@ vars:
   steps_small: 2000              # the half-width rung's steps: its step takes 0.51x h1_wm's (benchmarks/train_speed.py)
   steps_grouped: 2350            # small with one sample kind per batch: its step takes 0.85x small's (section 7)
   steps_long: 4500               # small_grouped for the epochs lever: about 100 min alone on one core (1.3 s a step)
+  refit_steps: 2000              # the head lever: steps of the continuous head's refit on its frozen backbone
   fg_weight: 4.0                 # VQ lever: extra loss weight of foreground (object) pixels
   dart_sigma: 0.2                # DART: noise on the executed motion of the recorded demos (labels stay clean)
   first_heldout: 40
@@ -201,6 +202,18 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_{mode}"]
     outputs: ["{out}/eval/{run}_{mode}/results.json"]
+  # Section 12, the head lever: small_dart_xyz's continuous head refit on its frozen backbone (rynn-refit-head;
+  # the same command resumes an interrupted refit), then evaluated like every rung
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only refit_small_dart_xyz,eval_small_dart_xyz_refit
+  - name: refit_small_dart_xyz
+    run: [rynn-refit-head, "{out}/small_dart_xyz/checkpoints/last", --out, "{out}/small_dart_xyz_refit",
+          --steps, "{refit_steps}"]
+    outputs: ["{out}/small_dart_xyz_refit/head_refit.json"]
+  - name: eval_small_dart_xyz_refit
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_refit", --mode, continuous, --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_refit_continuous"]
+    outputs: ["{out}/eval/small_dart_xyz_refit_continuous/results.json"]
   # Steps executed per chunk (the suite-fault lever "coarse control"): the best rung re-planning after every step
   # instead of executing the whole K = 5 chunk open loop.
   - name: eval_h1_wm_replan1

@@ -1,0 +1,104 @@
+"""The continuous head's refit on a frozen backbone (rynn.training.head_refit, rynn-refit-head)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from safetensors.torch import load_file
+
+from fixtures.train_run import data_dir, run  # noqa: F401 - data_dir is a fixture
+from rynn.cli.refit_head import main as refit_cli
+from rynn.policy import RynnPolicy
+from rynn.training.head_refit import REPORT_FILE, STATE_FILE, HeadRefitConfig, refit_head
+
+STEPS = 12
+CONFIG = HeadRefitConfig(steps=STEPS, batch_size=8, lr=3e-3, eval_every=4, save_every=4, feature_batch=16)
+
+
+@pytest.fixture(scope="module")
+def checkpoint(data_dir: Path, tmp_path_factory) -> Path:  # noqa: F811
+    out = tmp_path_factory.mktemp("refit_run")
+    run(data_dir, out, "refit_src", steps=4)
+    return out / "refit_src" / "checkpoints" / "last"
+
+
+@pytest.fixture(scope="module")
+def refit(checkpoint: Path, tmp_path_factory) -> tuple[Path, dict]:
+    out = tmp_path_factory.mktemp("refit") / "model"
+    return out, refit_head(checkpoint, out, CONFIG, progress=False)
+
+
+def _weights(folder: Path) -> dict[str, torch.Tensor]:
+    return load_file(str(folder / "model.safetensors"))
+
+
+def test_only_the_head_changes(checkpoint: Path, refit: tuple[Path, dict]) -> None:
+    out, _ = refit
+    before, after = _weights(checkpoint), _weights(out)
+    assert before.keys() == after.keys()
+    head = [k for k in before if k.startswith("action_head.")]
+    assert head and any(not torch.equal(before[k], after[k]) for k in head)
+    for k in before.keys() - set(head):
+        assert torch.equal(before[k], after[k]), f"{k} changed, but only the head may"
+    assert not (out / "training_state").exists()
+    assert not (out / STATE_FILE).exists()
+
+
+def test_the_refit_fits_its_training_prompts(refit: tuple[Path, dict]) -> None:
+    """Twelve steps at a high rate on a few dozen samples lower the head's L1 on the prompts it trains on, and the
+    report holds the held-out L1 before and after."""
+    out, report = refit
+    assert json.loads((out / REPORT_FILE).read_text()) == report
+    assert report["config"]["steps"] == STEPS and report["train_samples"] > 0 and report["held_out_samples"] > 0
+    assert report["held_out_l1_before"] > 0 and report["held_out_l1_after"] > 0
+    assert report["train_l1_after"] < report["train_l1_before"]
+
+
+def test_the_output_is_a_policy(refit: tuple[Path, dict], checkpoint: Path) -> None:
+    out, _ = refit
+    obs = {"agentview": np.zeros((32, 32, 3), np.uint8), "wrist": np.zeros((32, 32, 3), np.uint8),
+           "state": np.zeros(8, np.float32), "task": "pick up the red block"}
+    chunks = {}
+    for name, folder in (("refit", out), ("source", checkpoint)):
+        policy = RynnPolicy.from_pretrained(folder, mode="continuous", device="cpu")
+        chunks[name] = policy.predict_action_chunk(obs)
+    assert chunks["refit"].shape == chunks["source"].shape
+    assert not np.allclose(chunks["refit"], chunks["source"])
+
+
+def test_an_interrupted_refit_resumes_to_the_same_head(checkpoint: Path, refit: tuple[Path, dict],
+                                                       tmp_path: Path) -> None:
+    out = tmp_path / "model"
+
+    def stop(step: int, loss: float) -> None:
+        if step == 6:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        refit_head(checkpoint, out, CONFIG, progress=False, on_step=stop)
+    assert (out / STATE_FILE).is_file() and not (out / REPORT_FILE).exists()
+    with pytest.raises(ValueError, match="belongs to another refit"):
+        refit_head(checkpoint, out, HeadRefitConfig(steps=STEPS + 1, batch_size=8), progress=False)
+    report = refit_head(checkpoint, out, CONFIG, progress=False)
+    head = [k for k in _weights(out) if k.startswith("action_head.")]
+    uninterrupted = _weights(refit[0])
+    for k in head:
+        torch.testing.assert_close(_weights(out)[k], uninterrupted[k])
+    assert report["held_out_l1_after"] == pytest.approx(refit[1]["held_out_l1_after"])
+
+
+def test_refusals_name_the_folder(checkpoint: Path, refit: tuple[Path, dict], tmp_path: Path, capsys) -> None:
+    with pytest.raises(FileExistsError, match="already holds a refit head"):
+        refit_head(checkpoint, refit[0], CONFIG, progress=False)
+    (tmp_path / "busy").mkdir()
+    (tmp_path / "busy" / "notes.txt").write_text("mine")
+    with pytest.raises(FileExistsError, match="not a refit in progress"):
+        refit_head(checkpoint, tmp_path / "busy", CONFIG, progress=False)
+    assert refit_cli([str(tmp_path), "--out", str(tmp_path / "x")]) == 2
+    assert "train_config.json not found" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="steps must be > 0"):
+        HeadRefitConfig(steps=0)
