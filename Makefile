@@ -41,7 +41,7 @@ test-fast: setup
 	$(PY) -m pytest -q -m "not slow"
 
 demo: setup
-	$(VENV)/bin/rynn-demo recipes/demo.yaml
+	$(VENV)/bin/rynn-pipeline recipes/demo.yaml
 
 # The speed and memory figures, each measured side by side in one run (a few minutes in all). The other scripts in
 # benchmarks/ are measurements of a trained run or of the suite (a checkpoint argument, or tens of minutes); each

@@ -7,7 +7,7 @@ The second form scores a trained tokenizer set on frames rendered from the suite
 held-out init states, every 4th step): PSNR over the whole frame and over the task objects alone, masked with
 the env's segmentation render. A 3-px block is a few pixels of a 64-px frame; the whole-frame PSNR hides it.
 
-Each config trains on a seeded split of the episodes (vq_train.val_fraction) exactly as `rynn-tokenizer build`
+Each config trains on a seeded split of the episodes (vq_train.val_fraction) exactly as `rynn-train-tokenizers build`
 does and is evaluated on the held-out episodes. Without --dataset a synthetic LeRobotDataset is written first.
 Results are printed as a Markdown table and written as JSON to --out (default runs/bench/vq_quality.json).
 """

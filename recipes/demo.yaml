@@ -1,5 +1,5 @@
 # The main job (`make demo`): expert demos -> tokenizers -> token cache -> tiny model -> suite success -> imagination.
-# Run: rynn-demo recipes/demo.yaml [vars.suite=object] [vars.train_steps=100] ...
+# Run: rynn-pipeline recipes/demo.yaml [vars.suite=object] [vars.train_steps=100] ...
 # Every stage is a console script a user can also run by hand; a re-run skips finished stages.
 title: "rynn demo: the tiny recipe on the {suite} suite"
 out: runs/demo
@@ -26,11 +26,11 @@ stages:
     resume: [--resume]
     outputs: ["{out}/data/{suite}"]
   - name: tokenizers
-    run: [rynn-tokenizer, build, --config, "{tokenizer_config}", --dataset, "{out}/data/{suite}",
+    run: [rynn-train-tokenizers, build, --config, "{tokenizer_config}", --dataset, "{out}/data/{suite}",
           --out, "{out}/tokenizers", "{tokenizer_overrides}"]
     outputs: ["{out}/tokenizers/vocab.json"]
   - name: pretokenize
-    run: [rynn-tokenize, --dataset, "{out}/data/{suite}", --tokenizers, "{out}/tokenizers",
+    run: [rynn-pretokenize, --dataset, "{out}/data/{suite}", --tokenizers, "{out}/tokenizers",
           --out, "{out}/cache/{suite}", --overwrite]
     outputs: ["{out}/cache/{suite}"]
   - name: train

@@ -47,11 +47,11 @@ stages:
     resume: [--resume]
     outputs: ["{out}/data/{suite}"]
   - name: tokenizers
-    run: [rynn-tokenizer, build, --config, "{tokenizer_config}", --dataset, "{out}/data/{suite}",
+    run: [rynn-train-tokenizers, build, --config, "{tokenizer_config}", --dataset, "{out}/data/{suite}",
           --out, "{out}/tokenizers", "{tokenizer_overrides}"]
     outputs: ["{out}/tokenizers/vocab.json"]
   - name: pretokenize
-    run: [rynn-tokenize, --dataset, "{out}/data/{suite}", --tokenizers, "{out}/tokenizers",
+    run: [rynn-pretokenize, --dataset, "{out}/data/{suite}", --tokenizers, "{out}/tokenizers",
           --out, "{out}/cache/{suite}", --overwrite]
     outputs: ["{out}/cache/{suite}"]
   # DART demos as section 5 of docs/RESULTS.md recorded them: noise on the six motion dimensions (rotation too)
@@ -84,7 +84,7 @@ stages:
     outputs: ["{out}/v1_img/checkpoints/last"]
   # The VQ lever: a foreground-weighted reconstruction loss (object pixels weigh 1 + fg_weight).
   - name: tokenizers_fg
-    run: [rynn-tokenizer, build, --config, "{tokenizer_config}", --dataset, "{out}/data/{suite}",
+    run: [rynn-train-tokenizers, build, --config, "{tokenizer_config}", --dataset, "{out}/data/{suite}",
           --out, "{out}/tokenizers_fg", "{tokenizer_overrides}", "vq_train.fg_weight={fg_weight}"]
     outputs: ["{out}/tokenizers_fg/vocab.json"]
   - name: train_h1
@@ -179,7 +179,7 @@ stages:
     resume: [--resume]
     outputs: ["{out}/data/{suite}_objects"]
   - name: tokenizers_objects
-    run: [rynn-tokenizer, refit, --tokenizers, "{out}/tokenizers", --dataset, "{out}/data/{suite}_objects",
+    run: [rynn-train-tokenizers, refit, --tokenizers, "{out}/tokenizers", --dataset, "{out}/data/{suite}_objects",
           --out, "{out}/tokenizers_objects"]
     outputs: ["{out}/tokenizers_objects/vocab.json"]
   - name: train_diag_objects

@@ -29,11 +29,11 @@ stages:
     resume: [--resume]
     outputs: ["{out}/data/all"]
   - name: tokenizers
-    run: [rynn-tokenizer, build, --config, "{tokenizer_config}", --dataset, "{out}/data/all",
+    run: [rynn-train-tokenizers, build, --config, "{tokenizer_config}", --dataset, "{out}/data/all",
           --out, "{out}/tokenizers", "{tokenizer_overrides}"]
     outputs: ["{out}/tokenizers/vocab.json"]
   - name: pretokenize
-    run: [rynn-tokenize, --dataset, "{out}/data/all", --tokenizers, "{out}/tokenizers",
+    run: [rynn-pretokenize, --dataset, "{out}/data/all", --tokenizers, "{out}/tokenizers",
           --out, "{out}/cache/all", --overwrite]
     outputs: ["{out}/cache/all"]
   - name: train

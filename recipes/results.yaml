@@ -34,11 +34,11 @@ stages:
     resume: [--resume]
     outputs: ["{out}/data/{suite}"]
   - name: tokenizers
-    run: [rynn-tokenizer, build, --config, "{tokenizer_config}", --dataset, "{out}/data/{suite}",
+    run: [rynn-train-tokenizers, build, --config, "{tokenizer_config}", --dataset, "{out}/data/{suite}",
           --out, "{out}/tokenizers", "{tokenizer_overrides}"]
     outputs: ["{out}/tokenizers/vocab.json"]
   - name: pretokenize
-    run: [rynn-tokenize, --dataset, "{out}/data/{suite}", --tokenizers, "{out}/tokenizers",
+    run: [rynn-pretokenize, --dataset, "{out}/data/{suite}", --tokenizers, "{out}/tokenizers",
           --out, "{out}/cache/{suite}", --overwrite]
     outputs: ["{out}/cache/{suite}"]
   - name: train_main

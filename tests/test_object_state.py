@@ -9,7 +9,7 @@ import pytest
 
 import rynn.sim as rs
 from rynn.constants import OBS_STATE, STATE_DIM
-from rynn.data.record import RecordConfig
+from rynn.data.record_config import RecordConfig
 from rynn.eval.episode import FAIL_TIMEOUT
 from rynn.eval.evaluate import wants_object_state
 from rynn.sim.spec import load_suite, object_state_dim

@@ -16,8 +16,8 @@ from rynn.cli.options import add_dataclass_options, config_values
 
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface of rynn-record: RecordConfig's fields (their defaults and help written there,
-    once), the pool's backend and --quiet (call after start(): RecordConfig's module imports mujoco)."""
-    from rynn.data.record import RecordConfig
+    once), the pool's backend and --quiet."""
+    from rynn.data.record_config import RecordConfig
 
     p = argparse.ArgumentParser(prog="rynn-record", description=__doc__)
     add_dataclass_options(p, RecordConfig, ("suite", "tasks", "episodes_per_task", "image_size", "out", "videos",

@@ -61,7 +61,7 @@ class TokenCache:
         self.dir = Path(directory)
         meta_path = self.dir / META_FILE
         if not meta_path.is_file():
-            raise FileNotFoundError(f"no complete token cache at {self.dir} ({META_FILE} missing); run rynn-tokenize")
+            raise FileNotFoundError(f"no complete token cache at {self.dir} ({META_FILE} missing); run rynn-pretokenize")
         self.meta = json.loads(meta_path.read_text())
         self.views: tuple[str, ...] = tuple(self.meta["views"])
         self.grid: int = int(self.meta["grid"])
@@ -107,7 +107,7 @@ class TokenCache:
         if fingerprint != self.fingerprint:
             raise CacheMismatchError(
                 f"token cache {self.dir} was built with tokenizers {self.fingerprint}, but the tokenizers in use "
-                f"are {fingerprint}; rebuild it with rynn-tokenize --overwrite"
+                f"are {fingerprint}; rebuild it with rynn-pretokenize --overwrite"
             )
 
     @property
@@ -127,7 +127,7 @@ class TokenCache:
             which = ", ".join(f"view {v!r} from {a!r}, not {b!r}" for v, (a, b) in differ.items())
             raise CacheMismatchError(
                 f"token cache {self.dir} encoded {which} as the feature mapping now asks; rebuild it "
-                "(rynn-tokenize --overwrite) or use another cache folder"
+                "(rynn-pretokenize --overwrite) or use another cache folder"
             )
 
     def codes(self, view: str, rows: np.ndarray | int, variant: int = 0) -> np.ndarray:
@@ -141,7 +141,7 @@ class TokenCache:
     def check_shifts(self, shifts: int) -> None:
         if shifts != self.shifts:
             raise CacheMismatchError(f"token cache {self.dir} holds {self.shifts} shifted variants per frame, but "
-                                     f"{shifts} were asked for; rebuild it with rynn-tokenize --shifts {shifts} "
+                                     f"{shifts} were asked for; rebuild it with rynn-pretokenize --shifts {shifts} "
                                      "--overwrite")
 
 

@@ -80,7 +80,7 @@ class MixedDataset(torch.utils.data.Dataset):
             raise ValueError(f"wm_ratio must be in [0, 1], got {wm_ratio}")
         if augment and cache.shifts == 0:
             raise ValueError(f"augment=True needs a token cache with shifted variants, but {cache.dir} has none "
-                             "(build it with rynn-tokenize --shifts N, or data.shifts in the recipe)")
+                             "(build it with rynn-pretokenize --shifts N, or data.shifts in the recipe)")
         cache.check_tokenizers(builder.tokenizer_fingerprint)
         cache.check_dataset(source)
         missing = [v for v in builder.config.views if v not in cache.views]

@@ -14,16 +14,15 @@ import logging
 import shutil
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from tqdm.auto import tqdm
 
-from rynn.config import option
 from rynn.constants import (
-    ACTION, ACTION_DIM, DEFAULT_IMAGE_SIZE, GRIPPER, MOTION_DIMS, OBS_STATE, STATE_DIM, TASK, VIEWS, image_key,
+    ACTION, ACTION_DIM, GRIPPER, MOTION_DIMS, OBS_STATE, STATE_DIM, TASK, VIEWS, image_key,
 )
+from rynn.data.record_config import ActionNoise, RecordConfig
 from rynn.data.record_progress import (
     STATE_COMPLETE,
     STATE_INTERRUPTED,
@@ -49,99 +48,6 @@ log = logging.getLogger(__name__)
 FPS = 20
 ROBOT_TYPE = "rynn_gripper"
 NOOP_EPS = 1e-4  # an action whose motion part has a smaller norm moves nothing
-# Settings that must match between a recording and its --resume.
-RESUME_KEYS = ("suite", "image_size", "videos", "seed", "repo_id", "action_noise", "action_noise_dims",
-               "object_state", "perturbation")
-# DART noise goes on the translation by default: noise on the rotation too tilted the gripper at every step, and the
-# expert then spent three quarters of its frames straightening it (docs/RESULTS.md, section 5)
-TRANSLATION_DIMS = (0, 1, 2)
-
-
-@dataclass
-class RecordConfig:
-    """Settings of one `rynn-record` run; `tasks=None` records every task of the suite."""
-
-    suite: str = option(help="spatial | object | goal | long | all")
-    out: Path = option(help="dataset root (must not exist unless --resume)")
-    tasks: tuple[int, ...] | None = option(None, help="comma-separated task ids (default: all)")
-    episodes_per_task: int = option(50, help="init states 0..N-1 of every task")
-    image_size: int = option(DEFAULT_IMAGE_SIZE, help="render size (px) of both camera views")
-    videos: bool = option(False, help="store cameras as mp4 video instead of images")
-    workers: int = option(1, help="spawned rollout processes, or Ray actors with --backend ray (the parent writes)")
-    resume: bool = option(False, help="continue an interrupted recording in --out")
-    seed: int = option(0, help="run seed: each demo's reset and DART noise derive from it and the demo's suite, "
-                               "task and init state")
-    commit_every: int = option(10, help="finalize every N saved episodes: a hard crash loses at most N episodes")
-    repo_id: str = option("", help="dataset repo id (default rynn/<suite>)")
-    action_noise: float = option(0.0, help="DART: execute the expert's action plus N(0, SIGMA^2) noise on the motion "
-                                           "dimensions and store the clean action as the label (recorded in "
-                                           "record_progress.json)")
-    action_noise_dims: tuple[int, ...] = option(
-        TRANSLATION_DIMS, help=f"comma-separated action dimensions the DART noise goes on (default "
-                               f"{','.join(map(str, TRANSLATION_DIMS))}: the translation; 0,1,2,3,4,5 adds the "
-                               f"rotation)")
-    object_state: bool = option(False, help="a diagnostic, never a result: the state also holds every object's "
-                                            "position, so a policy trained on it needs no perception")
-    perturb: tuple[str, ...] = option((), help="perturbation factors, comma-separated, or 'all' "
-                                               "(eval/perturbations/*.yaml), applied to every demo and seeded by "
-                                               "--seed (recorded in record_progress.json)")
-    level: int = option(2, help="level of the --perturb factors, 1..3")
-
-    def __post_init__(self) -> None:
-        self.out = Path(self.out)
-        if not (np.isfinite(self.action_noise) and 0.0 <= self.action_noise <= 1.0):
-            raise ValueError(f"expected action_noise in [0, 1], got {self.action_noise!r}")
-        self.action_noise_dims = tuple(int(d) for d in self.action_noise_dims)
-        if not self.action_noise_dims or not set(self.action_noise_dims) <= set(MOTION_DIMS):
-            raise ValueError(f"expected action_noise_dims among the motion dimensions {list(MOTION_DIMS)} (the "
-                             f"gripper, {GRIPPER}, stays clean), got {list(self.action_noise_dims)}")
-        self.repo_id = self.repo_id or f"rynn/{self.suite}"
-        for name in ("episodes_per_task", "image_size", "workers", "commit_every"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"expected {name} >= 1, got {getattr(self, name)}")
-        if self.tasks is not None:
-            self.tasks = tuple(int(t) for t in self.tasks)
-        if self.object_state and self.suite == "all":
-            raise ValueError("object_state needs one suite (its scenes fix the state's size), got suite 'all'")
-        if self.perturb:
-            from rynn.sim.perturb import Perturbation, parse_factors
-
-            self.perturb = parse_factors(self.perturb)
-            if self.level == 0:
-                raise ValueError("expected --level 1..3 with --perturb (level 0 is the clean recording)")
-            Perturbation(self.perturb, self.level, self.seed)  # a bad level raises here, before any demo runs
-
-    @property
-    def sim_perturbation(self) -> Any:
-        """The rynn.sim.perturb.Perturbation every demo's env applies, or None for a clean recording."""
-        if not self.perturb:
-            return None
-        from rynn.sim.perturb import Perturbation
-
-        return Perturbation(self.perturb, self.level, self.seed)
-
-    @property
-    def perturbation(self) -> dict[str, Any] | None:
-        """The perturbation as record_progress.json stores it (factors, level, seed), None when clean."""
-        p = self.sim_perturbation
-        return None if p is None else {"factors": list(p.factors), "level": p.level, "seed": p.seed}
-
-    @property
-    def state_dim(self) -> int:
-        """The size of the recorded state."""
-        if not self.object_state:
-            return STATE_DIM
-        from rynn.sim.spec import object_state_dim
-
-        return object_state_dim(self.suite)
-
-    def identity(self) -> dict[str, Any]:
-        """The settings a resumed recording must share with the original one."""
-        return {k: list(v) if isinstance(v := getattr(self, k), tuple) else v for k in RESUME_KEYS}  # as in JSON
-
-    @property
-    def noise(self) -> ActionNoise:
-        return ActionNoise(self.action_noise, self.action_noise_dims)
 
 
 def dataset_features(image_size: int, videos: bool, state_dim: int = STATE_DIM) -> dict[str, dict[str, Any]]:
@@ -188,14 +94,6 @@ class Demo:
 
 def _stack(columns: dict[str, list[np.ndarray]]) -> dict[str, np.ndarray]:
     return {key: np.stack(values) for key, values in columns.items() if values}
-
-
-@dataclass(frozen=True)
-class ActionNoise:
-    """DART noise on the executed action: N(0, sigma^2) on `dims` (default the translation)."""
-
-    sigma: float = 0.0
-    dims: tuple[int, ...] = TRANSLATION_DIMS
 
 
 def noisy_action(action: np.ndarray, noise: ActionNoise, rng: np.random.Generator) -> np.ndarray:

@@ -33,7 +33,7 @@ METRICS_FILE = "metrics.json"
 
 @dataclass
 class TokenizerBuildConfig:
-    """Everything `rynn-tokenizer build` needs (one YAML file in tokenizers/)."""
+    """Everything `rynn-train-tokenizers build` needs (one YAML file in tokenizers/)."""
 
     name: str = "tiny"
     views: tuple[str, ...] = VIEWS

@@ -120,9 +120,16 @@ def _file_digest(arg: str, out: Path) -> str | None:
     return None
 
 
+# Renamed console scripts hash under their first name (rynn/cli/renamed.py), so that a stage finished before the
+# rename keeps its fingerprint and is not redone.
+FINGERPRINT_NAMES = {"rynn-train-tokenizers": "rynn-tokenizer", "rynn-pretokenize": "rynn-tokenize"}
+
+
 def fingerprint(argv: list[str], upstream: str, out: Path) -> str:
     """Hash of the resolved command, the config files it names, and the upstream fingerprint."""
     h = hashlib.sha256(upstream.encode())
+    if argv:
+        argv = [FINGERPRINT_NAMES.get(argv[0], argv[0]), *argv[1:]]
     for a in argv:
         h.update(a.encode())
         d = _file_digest(a, out)

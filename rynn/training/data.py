@@ -54,8 +54,8 @@ def build_training_data(cfg: DataConfig, model: RynnConfig, seed: int, acc: Acce
             if found != expected and (kind == "action" or cfg.use_state):
                 raise ConfigError(
                     f"dataset {root}: its {kind} ({source.feature_map[kind]!r}) has {found} dims, but the tokenizers' "
-                    f"{kind} has {expected}; build the tokenizers on this dataset (rynn-tokenizer build) or refit "
-                    f"their statistics on it (rynn-tokenizer refit), or map data.features.{kind} to another feature"
+                    f"{kind} has {expected}; build the tokenizers on this dataset (rynn-train-tokenizers build) or refit "
+                    f"their statistics on it (rynn-train-tokenizers refit), or map data.features.{kind} to another feature"
                 )
         cache_dir = Path(cfg.cache_dir) / Path(root).name
         with acc.main_process_first():

@@ -14,7 +14,7 @@ from rynn.cli import record as record_cli
 from rynn.cli.options import add_dataclass_options, config_values, field_default, flag
 from rynn.config import option
 from rynn.constants import DEFAULT_IMAGE_SIZE, EVAL_SEED
-from rynn.data.record import RecordConfig
+from rynn.data.record_config import RecordConfig
 from rynn.eval.evaluate import EvalConfig
 
 # (parser, config class, the fields a CLI builds otherwise: rynn-eval's policy_options come from --mode, --device

@@ -1,4 +1,4 @@
-"""rynn-tokenizer build and rynn-tokenize end to end on the synthetic dataset (a few VQ steps)."""
+"""rynn-train-tokenizers build and rynn-pretokenize end to end on the synthetic dataset (a few VQ steps)."""
 
 import json
 from pathlib import Path
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from fixtures.rynn_data import synthetic_dataset  # noqa: F401
-from rynn.cli import tokenize as tokenize_cli
-from rynn.cli import tokenizer as tokenizer_cli
+from rynn.cli import pretokenize as tokenize_cli
+from rynn.cli import train_tokenizers as tokenizer_cli
 from rynn.config import ConfigError
 from rynn.data.cache import CacheMismatchError, TokenCache
 from rynn.tokenizers import TokenizerSet

@@ -32,7 +32,7 @@ def test_reopening_checks_the_tokenizers(token_cache, synthetic_source, tiny_tok
     again = TokenCache.open(token_cache.dir, tiny_tokenizers, synthetic_source)
     assert again.fingerprint == tiny_tokenizers.fingerprint()
     other = fit_tokenizers(synthetic_source, seed=7)
-    with pytest.raises(CacheMismatchError, match="built with tokenizers .* rebuild it with rynn-tokenize"):
+    with pytest.raises(CacheMismatchError, match="built with tokenizers .* rebuild it with rynn-pretokenize"):
         TokenCache.open(token_cache.dir, other)
     with pytest.raises(CacheMismatchError, match="built with tokenizers"):
         build_cache(synthetic_source, other, token_cache.dir, progress=False)
@@ -86,7 +86,7 @@ def test_shift_images_moves_the_content_and_repeats_the_edge():
 
 
 def test_shifted_variants_encode_each_episode_moved_as_one(synthetic_source, tiny_tokenizers, tmp_path):
-    """rynn-tokenize --shifts 1: variant 0 is the plain cache; variant 1 encodes every frame of an episode moved by
+    """rynn-pretokenize --shifts 1: variant 0 is the plain cache; variant 1 encodes every frame of an episode moved by
     the same (dx, dy), so a sample's history and a world-model pair move together."""
     from rynn.data.cache import episode_shift, shift_images
 

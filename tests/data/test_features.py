@@ -178,7 +178,7 @@ def test_parse_features():
 
 
 def test_tokenize_cli_takes_the_mapping(libero, tmp_path):
-    from rynn.cli.tokenize import main
+    from rynn.cli.pretokenize import main
 
     root, _ = libero
     tokenizers_for(LeRobotSource(root, features=LIBERO)).save(tmp_path / "tok")

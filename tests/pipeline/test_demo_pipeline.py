@@ -1,4 +1,4 @@
-"""The main job end to end at CI scale: recipes/demo.yaml through rynn-demo, with every artefact checked."""
+"""The main job end to end at CI scale: recipes/demo.yaml through rynn-pipeline, with every artefact checked."""
 
 import json
 import os
@@ -16,7 +16,7 @@ REDUCED = [  # a few demos at 64 px, a few training steps: the same stages and e
 
 
 def _demo(out: Path) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "rynn.cli.demo", str(REPO / "recipes" / "demo.yaml"), f"out={out}", *REDUCED]
+    cmd = [sys.executable, "-m", "rynn.cli.pipeline", str(REPO / "recipes" / "demo.yaml"), f"out={out}", *REDUCED]
     return subprocess.run(cmd, cwd=REPO, env={**os.environ, "MUJOCO_GL": "egl"}, capture_output=True, text=True,
                           timeout=900)
 

@@ -120,7 +120,7 @@ def test_results_recipe_pairs_differ_in_one_switch():
 def test_rynn_pipeline_runs_the_results_stage(tmp_path, capsys):
     import yaml
 
-    from rynn.cli.demo import main
+    from rynn.cli.pipeline import main
 
     write_eval(tmp_path / "eval" / "expert", "expert", None, [[1, 1]])
     recipe = tmp_path / "pipe.yaml"

@@ -92,7 +92,7 @@ def test_only_runs_the_named_stages_with_the_fingerprints_of_a_full_run(tmp_path
 
 
 def test_cli_only_option(tmp_path, capsys):
-    from rynn.cli.demo import main
+    from rynn.cli.pipeline import main
 
     path = _recipe(tmp_path)
     assert main([str(path), "--only", "make", "vars.text=cli"]) == 0

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from rynn.cli import demo, eval as eval_cli, imagine, record, tokenize, tokenizer, train
+from rynn.cli import eval as eval_cli, imagine, pipeline, pretokenize, record, train, train_tokenizers
 from rynn.config import ConfigError
 
 REPO = Path(__file__).resolve().parents[2]
@@ -20,10 +20,10 @@ def cases(tmp: Path) -> list[tuple[str, object, list[str], str]]:
         ("train: a value of the wrong type", train.main, [recipe, "train.steps=abc"], "train.steps"),
         ("train: an unknown key", train.main, [recipe, "train.stepz=3"], "stepz"),
         ("train: a string where a list is expected", train.main, [recipe, "model.views=agentview"], "model.views"),
-        ("tokenizer: an unknown key", tokenizer.main,
+        ("tokenizer: an unknown key", train_tokenizers.main,
          ["build", "--config", str(REPO / "tokenizers" / "tiny.yaml"), "--dataset", str(tmp / "none"),
           "--out", str(tmp / "tok"), "vq_train.stepz=3"], "stepz"),
-        ("tokenize: missing folders", tokenize.main,
+        ("tokenize: missing folders", pretokenize.main,
          ["--dataset", str(tmp / "nodata"), "--tokenizers", str(tmp / "notok"), "--out", str(tmp / "c")], "notok"),
         ("eval: no such policy", eval_cli.main,
          ["--policy", str(tmp / "nockpt"), "--suite", "spatial", "--out", str(tmp / "e"), "--quiet"], "nockpt"),
@@ -33,8 +33,8 @@ def cases(tmp: Path) -> list[tuple[str, object, list[str], str]]:
          "kitchen"),
         ("imagine: no such checkpoint", imagine.main, ["--checkpoint", str(tmp / "nockpt"), "--out", str(tmp / "i")],
          "nockpt"),
-        ("pipeline: no such recipe", demo.main, [str(tmp / "missing.yaml")], "missing.yaml"),
-        ("pipeline: a recipe that is not valid YAML", demo.main, [str(broken_yaml(tmp))], "line 2, column"),
+        ("pipeline: no such recipe", pipeline.main, [str(tmp / "missing.yaml")], "missing.yaml"),
+        ("pipeline: a recipe that is not valid YAML", pipeline.main, [str(broken_yaml(tmp))], "line 2, column"),
     ]
 
 

@@ -1,4 +1,4 @@
-"""rynn-tokenize --dataset DIR --tokenizers DIR --out DIR: encode every frame of every view once (uint16 cache)."""
+"""rynn-pretokenize --dataset DIR --tokenizers DIR --out DIR: encode every frame of every view once (uint16 cache)."""
 
 from __future__ import annotations
 
@@ -13,9 +13,9 @@ from rynn.tokenizers.tokenizer_set import TokenizerSet
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="rynn-tokenize", description="Pretokenize a dataset's frames.")
+    parser = argparse.ArgumentParser(prog="rynn-pretokenize", description="Pretokenize a dataset's frames.")
     parser.add_argument("--dataset", required=True, help="LeRobotDataset root folder")
-    parser.add_argument("--tokenizers", required=True, help="tokenizer folder from rynn-tokenizer build")
+    parser.add_argument("--tokenizers", required=True, help="tokenizer folder from rynn-train-tokenizers build")
     parser.add_argument("--out", required=True, help="cache folder")
     parser.add_argument("--views", nargs="+", default=None, help="views to cache (default: the tokenizers' views)")
     parser.add_argument("--features", nargs="+", default=None, metavar="NAME=KEY",
@@ -47,8 +47,8 @@ def _default_views(tokenizer_dir: str) -> tuple[str, ...] | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the rynn-tokenize console script (errors: rynn.cli._startup.run_cli)."""
-    return run_cli("rynn-tokenize", _main, argv)
+    """Entry point of the rynn-pretokenize console script (errors: rynn.cli._startup.run_cli)."""
+    return run_cli("rynn-pretokenize", _main, argv)
 
 
 def _main(argv: list[str]) -> None:

@@ -1,5 +1,5 @@
-"""rynn-tokenizer build --config tokenizers/<name>.yaml --dataset DIR --out DIR [key.path=value ...]
-rynn-tokenizer refit --tokenizers DIR --dataset DIR [--dataset DIR ...] --out DIR [--features NAME=KEY ...]
+"""rynn-train-tokenizers build --config tokenizers/<name>.yaml --dataset DIR --out DIR [key.path=value ...]
+rynn-train-tokenizers refit --tokenizers DIR --dataset DIR [--dataset DIR ...] --out DIR [--features NAME=KEY ...]
 
 A dataset with other feature names: `features.agentview=observation.images.image` (build, a config override) or
 `--features state=observation.joints` (refit)."""
@@ -15,7 +15,7 @@ from rynn.data.tokenizer_build import TokenizerBuildConfig, build_tokenizers, re
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="rynn-tokenizer", description="Build rynn's tokenizers from a dataset.")
+    parser = argparse.ArgumentParser(prog="rynn-train-tokenizers", description="Build rynn's tokenizers from a dataset.")
     sub = parser.add_subparsers(dest="command", required=True)
     build = sub.add_parser("build", help="train the VQ and text tokenizers, fit state/action stats, save the set")
     build.add_argument("--config", required=True, help="tokenizer config YAML (tokenizers/<name>.yaml)")
@@ -35,8 +35,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the rynn-tokenizer console script (errors: rynn.cli._startup.run_cli)."""
-    return run_cli("rynn-tokenizer", _main, argv)
+    """Entry point of the rynn-train-tokenizers console script (errors: rynn.cli._startup.run_cli)."""
+    return run_cli("rynn-train-tokenizers", _main, argv)
 
 
 def _main(argv: list[str]) -> None:

@@ -1,8 +1,7 @@
 """`rynn-pipeline RECIPE [--only STAGE[,STAGE...]] [key=value | vars.key=value ...]`: run a pipeline recipe
 stage by stage.
 
-`rynn-demo` is the same command (`make demo` runs `rynn-demo recipes/demo.yaml`); recipes/results.yaml makes the
-tables of docs/RESULTS.md. Finished stages are skipped on a re-run (their fingerprints match); an interrupted stage
+`make demo` runs `rynn-pipeline recipes/demo.yaml`; recipes/results.yaml makes the tables of docs/RESULTS.md. Finished stages are skipped on a re-run (their fingerprints match); an interrupted stage
 resumes. `--only` runs just the named stages (their fingerprints are those of a full run), so independent stages
 can run in parallel processes and a later full run skips what they finished.
 """
@@ -32,9 +31,8 @@ def _results(pipeline, args: dict, stages: dict) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the rynn-demo and rynn-pipeline console scripts (errors: rynn.cli._startup.run_cli)."""
-    called = Path(sys.argv[0]).name if argv is None else ""
-    prog = called if called.startswith("rynn-") else "rynn-pipeline"
+    """Entry point of the rynn-pipeline console script (errors: rynn.cli._startup.run_cli)."""
+    prog = "rynn-pipeline"
     return run_cli(prog, lambda args: _main(prog, args), argv,
                    interrupted="interrupted; run the same command again to continue where it stopped")
 
