@@ -23,6 +23,11 @@ vars:
   stage2_long_steps: 3000
   perturbed_episodes: 1          # per task and factor: 10 episodes a factor row, 100 over the ten factors
   level: 2
+  # the best trained rynn policy as the base (docs/RESULTS.md section 11): its discrete head, 32 of these 100
+  # episodes without the refiner (runs/ladder/eval/small_dart_xyz_discrete, rynn-pipeline recipes/ladder.yaml)
+  rynn_base: runs/ladder/small_dart_xyz/checkpoints/last
+  rynn_mode: discrete
+  rynn_episodes: 10              # per task: init states 40-49, the ladder's 100 held-out episodes
   accelerate_config: recipes/accelerate/cpu.yaml
 stages:
   - name: stage1
@@ -66,3 +71,11 @@ stages:
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64", --perturb, all, --level, "{level}",
           --out, "{out}/eval/refined_long_perturbed"]
     outputs: ["{out}/eval/refined_long_perturbed/results.json"]
+  # The best rynn policy as the base, on the ladder's 100 held-out episodes (its row without the refiner is the
+  # ladder's eval_small_dart_xyz_discrete):
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only eval_rynn_refined_long
+  - name: eval_rynn_refined_long
+    run: [rynn-eval, --policy, "{rynn_base}", --mode, "{rynn_mode}", --refiner, "{out}/stage2_long/refiner",
+          --suite, "{suite}", --tasks, "{tasks}", --episodes, "{rynn_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/rynn_refined_long"]
+    outputs: ["{out}/eval/rynn_refined_long/results.json"]
