@@ -221,12 +221,12 @@ stages:
     outputs: ["{out}/eval/small_long_replan{n}/results.json"]
   # Section 12, the head lever: small_dart_xyz's continuous head refit on its frozen backbone (rynn-refit-head;
   # the same command resumes an interrupted refit), then evaluated like every rung
-  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only refit_small_dart_xyz,eval_small_dart_xyz_refit
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only refit_small_dart_xyz,eval_small_dart_xyz_refit_continuous
   - name: refit_small_dart_xyz
     run: [rynn-refit-head, "{out}/small_dart_xyz/checkpoints/last", --out, "{out}/small_dart_xyz_refit",
           --steps, "{refit_steps}"]
     outputs: ["{out}/small_dart_xyz_refit/head_refit.json"]
-  - name: eval_small_dart_xyz_refit
+  - name: eval_small_dart_xyz_refit_continuous
     run: [rynn-eval, --policy, "{out}/small_dart_xyz_refit", --mode, continuous, --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_refit_continuous"]

@@ -1,6 +1,7 @@
 """The learning-results tables: pooled success with Wilson intervals, held-out losses, imagination means."""
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -165,6 +166,9 @@ def test_ladder_rungs_differ_in_their_lever():
     assert sorted(set(runs["small_dart_xyz"]) ^ set(runs["small_long"])) == [  # the DART-xyz demos at that budget
         "data.datasets=[runs/ladder/data/spatial,runs/ladder/data/spatial_dart_xyz]",
         "data.datasets=[runs/ladder/data/spatial]", "name=small_dart_xyz", "name=small_long"]
+    refit = next(s for s in p.stages if s.name == "refit_small_dart_xyz")  # the head lever: the same backbone
+    assert [p.fill(a) for a in refit.run] == ["rynn-refit-head", "runs/ladder/small_dart_xyz/checkpoints/last",
+                                              "--out", "runs/ladder/small_dart_xyz_refit", "--steps", "2000"]
     assert p.stages[-1].builtin == "results"
 
 
@@ -173,6 +177,8 @@ def test_every_evaluation_uses_a_trained_run_and_writes_under_its_own_name(recip
     p = load_pipeline(recipe)
     trained = {a.removeprefix("name=") for s in p.stages if s.run[:2] == ["accelerate", "launch"]
                for a in s.run if a.startswith("name=")}
+    # a head refit's output folder is a model too (rynn-refit-head CHECKPOINT --out FOLDER)
+    trained |= {Path(p.fill(s.run[s.run.index("--out") + 1])).name for s in p.stages if s.run[:1] == ["rynn-refit-head"]}
     evals = [s for s in p.stages if s.name.startswith(("eval_", "imagine_"))]
     assert evals and len({p.fill(s.outputs[0]) for s in evals}) == len(evals)
     for s in evals:
