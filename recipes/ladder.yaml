@@ -231,6 +231,13 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_refit_continuous"]
     outputs: ["{out}/eval/small_dart_xyz_refit_continuous/results.json"]
+  # and the refit head re-planning after every 2 steps of its K = 5 chunk (the precision lever on top)
+  - name: eval_small_dart_xyz_refit_replan2
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_refit", --mode, continuous, --policy-option, n_action_steps=2,
+          --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state,
+          "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}",
+          --out, "{out}/eval/small_dart_xyz_refit_replan2"]
+    outputs: ["{out}/eval/small_dart_xyz_refit_replan2/results.json"]
   - name: results
     builtin: results
     args:
