@@ -238,6 +238,16 @@ stages:
           "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}",
           --out, "{out}/eval/small_dart_xyz_refit_replan2"]
     outputs: ["{out}/eval/small_dart_xyz_refit_replan2/results.json"]
+  # the refit continued for 1000 more steps from its own head (is the head lever converged?)
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only refit2_small_dart_xyz,eval_small_dart_xyz_refit2_continuous
+  - name: refit2_small_dart_xyz
+    run: [rynn-refit-head, "{out}/small_dart_xyz_refit", --out, "{out}/small_dart_xyz_refit2", --steps, "1000"]
+    outputs: ["{out}/small_dart_xyz_refit2/head_refit.json"]
+  - name: eval_small_dart_xyz_refit2_continuous
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_refit2", --mode, continuous, --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_refit2_continuous"]
+    outputs: ["{out}/eval/small_dart_xyz_refit2_continuous/results.json"]
   - name: results
     builtin: results
     args:

@@ -195,7 +195,9 @@ def refit_head(checkpoint: str | Path, out: str | Path, config: HeadRefitConfig 
     else:
         if out.exists() and any(out.iterdir()):
             raise FileExistsError(f"{out} exists and is not a refit in progress; pick another --out or delete it")
-        shutil.copytree(checkpoint, out, ignore=shutil.ignore_patterns("training_state"), dirs_exist_ok=True)
+        # a refit of a refit folder leaves out the source's report and state: they describe the source's refit
+        shutil.copytree(checkpoint, out, ignore=shutil.ignore_patterns("training_state", REPORT_FILE, STATE_FILE),
+                        dirs_exist_ok=True)
         before, fit_before = head_l1(head, held), head_l1(head, probe)
 
     def save_state() -> None:
@@ -210,6 +212,8 @@ def refit_head(checkpoint: str | Path, out: str | Path, config: HeadRefitConfig 
     held_l1, t1 = before, time.perf_counter()
     with torch.random.fork_rng(devices=[]):  # the caller's global RNG is left as it was
         torch.set_rng_state(rng)
+        if not state_path.is_file():
+            save_state()  # step 0: from here on the output folder is a refit in progress, which a rerun resumes
         try:
             while step < cfg.steps:
                 for group in optimizer.param_groups:

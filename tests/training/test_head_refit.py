@@ -102,3 +102,20 @@ def test_refusals_name_the_folder(checkpoint: Path, refit: tuple[Path, dict], tm
     assert "train_config.json not found" in capsys.readouterr().err
     with pytest.raises(ValueError, match="steps must be > 0"):
         HeadRefitConfig(steps=0)
+
+
+def test_a_refit_of_a_refit_resumes(refit: tuple[Path, dict], tmp_path: Path) -> None:
+    """The source's head_refit.json is not copied, so an interrupted second refit is still a refit in progress."""
+    out = tmp_path / "again"
+
+    def stop(step: int, loss: float) -> None:
+        if step == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        refit_head(refit[0], out, CONFIG, progress=False, on_step=stop)
+    assert not (out / REPORT_FILE).exists()
+    report = refit_head(refit[0], out, CONFIG, progress=False)
+    assert report["source"] == str(refit[0])
+    assert report["held_out_l1_before"] == pytest.approx(refit[1]["held_out_l1_after"], rel=1e-4)
+
