@@ -1,9 +1,10 @@
 """`rynn-pipeline RECIPE [--only STAGE[,STAGE...]] [key=value | vars.key=value ...]`: run a pipeline recipe
 stage by stage.
 
-`make demo` runs `rynn-pipeline recipes/demo.yaml`; recipes/results.yaml makes the tables of docs/RESULTS.md. Finished stages are skipped on a re-run (their fingerprints match); an interrupted stage
-resumes. `--only` runs just the named stages (their fingerprints are those of a full run), so independent stages
-can run in parallel processes and a later full run skips what they finished.
+`make demo` runs `rynn-pipeline recipes/demo.yaml`; recipes/results.yaml makes the tables of docs/RESULTS.md.
+Finished stages are skipped on a re-run (their fingerprints match); an interrupted stage resumes. `--only` runs
+just the named stages (their fingerprints are those of a full run), so independent stages can run in parallel
+processes and a later full run skips what they finished.
 """
 
 from __future__ import annotations
@@ -60,7 +61,8 @@ def _main(prog: str, argv: list[str]) -> int:
         print(f"{prog}: error: {e}", file=sys.stderr)
         return 1
     written = [p for p in (Path(pipeline.out) / n for n in ("report.md", "results.md")) if p.is_file()]
-    print(f"{prog}: all stages done in {time.perf_counter() - t0:.0f} s; see {', '.join(map(str, written))}")
+    see = f"; see {', '.join(map(str, written))}" if written else ""
+    print(f"{prog}: all stages done in {time.perf_counter() - t0:.0f} s{see}")
     return 0
 
 
