@@ -20,15 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from benchmarks.shadow_expert import parse_range  # noqa: E402
+
 AXES = slice(0, 3)  # the translation part of the action
-
-
-def parse_range(text: str) -> list[int]:
-    """'0-9' or '0,3' -> [0, ..., 9]."""
-    if "-" in text:
-        lo, hi = (int(v) for v in text.split("-"))
-        return list(range(lo, hi + 1))
-    return [int(v) for v in text.split(",")]
 
 
 def demo_episode(progress: dict, suite: str, task: int, init: int) -> int:

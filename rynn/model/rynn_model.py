@@ -26,6 +26,13 @@ from rynn.model.mask import build_attention_mask, build_block_mask
 from rynn.model.value_embed import ValueEmbedding
 
 
+def prompt_prefix(segment_ids: torch.Tensor) -> tuple[torch.Tensor, int]:
+    """(prompt mask (B, T), length of the longest prompt prefix): what the continuous head reads."""
+    prompt = segment_ids == SEG_PROMPT  # (B, T)
+    positions = torch.arange(1, prompt.shape[1] + 1, device=prompt.device)  # (T,)
+    return prompt, int((prompt * positions).max())
+
+
 class RynnModel(nn.Module):
     """The unified VLA + world model. Build with `RynnModel(config)`; reload with `RynnModel.from_pretrained(dir)`."""
 
@@ -107,9 +114,7 @@ class RynnModel(nn.Module):
         """Continuous head: a normalised action chunk (B, K, A) from the hidden states of the prompt tokens."""
         if self.action_head is None:
             raise RuntimeError("this model has no continuous action head (config.head.enabled is False)")
-        prompt = segment_ids == SEG_PROMPT  # (B, T)
-        positions = torch.arange(1, prompt.shape[1] + 1, device=prompt.device)  # (T,)
-        p = int((prompt * positions).max())  # length of the longest prompt prefix
+        prompt, p = prompt_prefix(segment_ids)
         return self.action_head(hidden[:, :p], prompt[:, :p])  # (B, K, A)
 
     # ----- training -----

@@ -33,14 +33,15 @@ from torch.utils.data import Dataset
 from tqdm import tqdm
 
 from rynn.config import option
-from rynn.constants import ACTION_MASK, ACTIONS, INPUT_IDS, SEG_PROMPT, SEGMENT_IDS
+from rynn.constants import ACTION_MASK, ACTIONS, INPUT_IDS, SEGMENT_IDS
 from rynn.model.losses import l1_loss
+from rynn.model.rynn_model import prompt_prefix
+from rynn.runs import TRAIN_CONFIG_FILE
 from rynn.training.data import StepBatches
 
 REPORT_FILE = "head_refit.json"
 TRAIN_PROBE = 4096  # training samples (evenly spaced) on which the report measures the fit before and after
 STATE_FILE = "head_refit_state.pt"
-TRAIN_CONFIG_FILE = "train_config.json"
 
 
 @dataclass
@@ -110,8 +111,7 @@ def prompt_features(model: torch.nn.Module, items: Sequence[tuple[Dataset, int]]
     for s in tqdm(range(0, len(items), batch_size), desc=desc, unit="batch", disable=not progress):
         batch = collate([part[i] for part, i in items[s:s + batch_size]])
         hidden = model.hidden_states(batch[INPUT_IDS], batch[SEGMENT_IDS])  # (B, T, D)
-        prompt = batch[SEGMENT_IDS] == SEG_PROMPT  # (B, T)
-        p = int((prompt * torch.arange(1, prompt.shape[1] + 1)).max())  # the longest prompt prefix
+        prompt, p = prompt_prefix(batch[SEGMENT_IDS])  # what the continuous head reads
         chunks.append((hidden[:, :p].half(), prompt[:, :p], batch[ACTIONS].float(), batch[ACTION_MASK]))
     longest = max(c[0].shape[1] for c in chunks)
 
