@@ -34,6 +34,9 @@ vars:
   steps_small: 2000              # the half-width rung's steps: its step takes 0.51x h1_wm's (benchmarks/train_speed.py)
   steps_grouped: 2350            # small with one sample kind per batch: its step takes 0.85x small's (section 7)
   steps_long: 4500               # small_grouped for the epochs lever: about 100 min alone on one core (1.3 s a step)
+  steps_short: 3000              # section 13: the shorter main run that leaves room for its refit in about 100 min
+  refit_short_steps: 1000        # section 13: that run's refit
+  head_lr_scale: 3.0             # section 13: the continuous head's rate as a multiple of train.lr
   refit_steps: 2000              # the head lever: steps of the continuous head's refit on its frozen backbone
   fg_weight: 4.0                 # VQ lever: extra loss weight of foreground (object) pixels
   dart_sigma: 0.2                # DART: noise on the executed motion of the recorded demos (labels stay clean)
@@ -248,6 +251,40 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_refit2_continuous"]
     outputs: ["{out}/eval/small_dart_xyz_refit2_continuous/results.json"]
+  # Section 13, the head lever inside the 2-hour budget, two ways, each against LeRobot ACT at about 100 minutes:
+  #   small_dart_xyz_headlr   small_dart_xyz whose continuous head learns at head_lr_scale x the rate (no refit)
+  #   small_dart_xyz_short    small_dart_xyz for steps_short steps, then refit for refit_short_steps (about 100
+  #                           minutes together)
+  # The two trainings run side by side, one thread each, after the DART demos' code cache is built once:
+  #   rynn-pretokenize --dataset runs/ladder/data/spatial_dart_xyz --tokenizers runs/ladder/tokenizers \
+  #       --out runs/ladder/cache/spatial_dart_xyz
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_headlr &
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_short,refit_small_dart_xyz_short &
+  - name: "train_small_dart_xyz_{lever}"
+    foreach: [{lever: [headlr], steps: ["{steps_long}"], scale: ["{head_lr_scale}"]},
+              {lever: [short], steps: ["{steps_short}"], scale: ["1.0"]}]
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}",
+          "name=small_dart_xyz_{lever}", "out_dir={out}", "data.datasets=[{out}/data/{suite},{out}/data/{suite}_dart_xyz]",
+          "data.tokenizers={out}/tokenizers", "data.cache_dir={out}/cache", "train.steps={steps}",
+          "train.eval_every=250", "train.save_every=250", "model.history=1", "data.wm_ratio=0.2",
+          "model.backbone.hidden_size=128", "model.backbone.intermediate_size=344", "data.group_by_kind=true",
+          "train.head_lr_scale={scale}"]
+    outputs: ["{out}/small_dart_xyz_{lever}/checkpoints/last"]
+  - name: refit_small_dart_xyz_short
+    run: [rynn-refit-head, "{out}/small_dart_xyz_short/checkpoints/last", --out, "{out}/small_dart_xyz_short_refit",
+          --steps, "{refit_short_steps}"]
+    outputs: ["{out}/small_dart_xyz_short_refit/head_refit.json"]
+  - name: "eval_{run}_continuous"
+    foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short]}]
+    run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, continuous, --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_continuous"]
+    outputs: ["{out}/eval/{run}_continuous/results.json"]
+  - name: eval_small_dart_xyz_short_refit_continuous
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_short_refit", --mode, continuous, --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_short_refit_continuous"]
+    outputs: ["{out}/eval/small_dart_xyz_short_refit_continuous/results.json"]
   - name: results
     builtin: results
     args:

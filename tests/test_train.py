@@ -188,3 +188,33 @@ def test_grouped_batches_hold_one_kind_and_still_cover_every_item_each_epoch():
     assert a.batch(0) != StepBatches(n, b, seed=6, start=0, rank=0, world=1, kinds=kinds).batch(0)
     with pytest.raises(ValueError, match="kinds must give the kind of each of the 48 items"):
         StepBatches(n, b, seed=5, start=0, rank=0, world=1, kinds=kinds[:-1])
+
+
+def test_head_lr_scale_gives_the_continuous_head_its_own_rate_through_the_schedule():
+    """train.head_lr_scale: the head's groups start at lr * scale, the rest at lr, and the schedule keeps the ratio."""
+    from transformers import get_cosine_with_min_lr_schedule_with_warmup
+
+    from rynn.testing import TinySpec, tiny_config, tiny_tokenizers
+    from rynn.training.recipe import TrainConfig
+
+    spec = TinySpec()
+    model = RynnModel(tiny_config(spec, tiny_tokenizers(spec)))
+    cfg = TrainConfig(lr=1e-3, head_lr_scale=4.0, warmup_steps=2, steps=10, fused_adamw=False)
+    opt = rt.build_optimizer(model, cfg)
+    head = {id(p) for p in model.action_head.parameters()}
+    seen = set()
+    for group in opt.param_groups:
+        ids = {id(p) for p in group["params"]}
+        assert ids <= head or not ids & head, "a group mixes head and backbone parameters"
+        assert group["lr"] == pytest.approx(4e-3 if ids <= head else 1e-3)
+        assert group["weight_decay"] == (0.0 if all(p.ndim < 2 for p in group["params"]) else cfg.weight_decay)
+        seen |= ids
+    assert seen == {id(p) for p in model.parameters()}  # every parameter is optimised, once
+    sched = get_cosine_with_min_lr_schedule_with_warmup(opt, 2, 10, min_lr_rate=0.1)
+    for _ in range(5):
+        opt.step()
+        sched.step()
+        lrs = sorted({round(g["lr"] / sched.get_last_lr()[0], 6) for g in opt.param_groups})
+        assert lrs == [1.0, 4.0]
+    with pytest.raises(ConfigError, match="head_lr_scale"):
+        TrainConfig(head_lr_scale=0.0)

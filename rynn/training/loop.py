@@ -34,17 +34,25 @@ from rynn.training.data import StepBatches, TrainingData, build_training_data, d
 from rynn.training.recipe import Recipe, TrainConfig
 
 
+HEAD_PREFIX = "action_head."  # RynnModel's continuous head (train.head_lr_scale)
+
+
 class NonFiniteLossError(RuntimeError):
     """Training produced a NaN or infinite loss; the last good checkpoint is left as it was."""
 
 
 def build_optimizer(model: torch.nn.Module, cfg: TrainConfig) -> torch.optim.Optimizer:
-    """AdamW with weight decay on matrices only (not on norm gains or biases)."""
-    params = [p for p in model.parameters() if p.requires_grad]
-    groups = [
-        {"params": [p for p in params if p.ndim >= 2], "weight_decay": cfg.weight_decay},
-        {"params": [p for p in params if p.ndim < 2], "weight_decay": 0.0},
-    ]
+    """AdamW with weight decay on matrices only (not on norm gains or biases); the continuous action head's
+    parameters (`action_head.*`) learn at lr * head_lr_scale. The schedule scales every group alike."""
+    groups = []
+    for is_head in (False, True):
+        params = [p for n, p in model.named_parameters() if p.requires_grad and n.startswith(HEAD_PREFIX) == is_head]
+        lr = cfg.lr * (cfg.head_lr_scale if is_head else 1.0)
+        groups += [
+            {"params": [p for p in params if p.ndim >= 2], "weight_decay": cfg.weight_decay, "lr": lr},
+            {"params": [p for p in params if p.ndim < 2], "weight_decay": 0.0, "lr": lr},
+        ]
+    groups = [g for g in groups if g["params"]]
     # fused: one kernel for all parameters (on 2 CPU cores the foreach version took a third of each step)
     return torch.optim.AdamW(groups, lr=cfg.lr, betas=cfg.betas, fused=cfg.fused_adamw)
 

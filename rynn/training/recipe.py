@@ -58,6 +58,7 @@ class TrainConfig:
     batch_size: int = 16
     grad_accum: int = 1
     lr: float = 3e-4
+    head_lr_scale: float = 1.0  # the continuous action head learns at lr * head_lr_scale (docs/RESULTS.md section 13)
     min_lr_ratio: float = 0.1
     warmup_steps: int = 50
     weight_decay: float = 0.05
@@ -80,6 +81,8 @@ class TrainConfig:
                 raise ConfigError(f"train.{name} must be > 0, got {getattr(self, name)}")
         if self.lr <= 0 or not 0 <= self.min_lr_ratio <= 1:
             raise ConfigError(f"train.lr must be > 0 and min_lr_ratio in [0, 1], got {self.lr}, {self.min_lr_ratio}")
+        if self.head_lr_scale <= 0:
+            raise ConfigError(f"train.head_lr_scale must be > 0, got {self.head_lr_scale}")
         if self.mixed_precision is False:  # YAML reads an unquoted `no` as false
             self.mixed_precision = "no"
         if self.mixed_precision not in (None, "no", "bf16", "fp16"):

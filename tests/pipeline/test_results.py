@@ -169,6 +169,11 @@ def test_ladder_rungs_differ_in_their_lever():
     refit = next(s for s in p.stages if s.name == "refit_small_dart_xyz")  # the head lever: the same backbone
     assert [p.fill(a) for a in refit.run] == ["rynn-refit-head", "runs/ladder/small_dart_xyz/checkpoints/last",
                                               "--out", "runs/ladder/small_dart_xyz_refit", "--steps", "2000"]
+    assert sorted(set(runs["small_dart_xyz_headlr"]) ^ set(runs["small_dart_xyz"])) == [  # the head's own rate
+        "name=small_dart_xyz", "name=small_dart_xyz_headlr", "train.head_lr_scale=3.0"]
+    assert sorted(set(runs["small_dart_xyz_short"]) ^ set(runs["small_dart_xyz"])) == [  # fewer steps, the same rate
+        "name=small_dart_xyz", "name=small_dart_xyz_short", "train.head_lr_scale=1.0", "train.steps=3000",
+        "train.steps=4500"]
     assert p.stages[-1].builtin == "results"
 
 
