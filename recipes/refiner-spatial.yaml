@@ -79,3 +79,21 @@ stages:
           --suite, "{suite}", --tasks, "{tasks}", --episodes, "{rynn_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/rynn_refined_long"]
     outputs: ["{out}/eval/rynn_refined_long/results.json"]
+  # Stage 2's second source of nominal chunks (seed 000, Method: stage 2): stage2_long's data and steps, with half of
+  # the nominal chunks the rynn base's own predictions on the recorded expert states (rynn/refine/base_chunks.py,
+  # cached beside the data), labelled by the expert's chunk. It needs the ladder's trained rynn base:
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_onpolicy,eval_rynn_refined_onpolicy
+  # chunk_anchor stays `end` (refiner-stage2.yaml), as for stage2_long: the rynn base is used step-wise, its
+  # select_action at each recorded step (its chunk played out) joining a window of the last K, as RefinedPolicy
+  # forms it in eval_rynn_refined_long.
+  - name: stage2_onpolicy
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_onpolicy", "init_from={out}/stage1/refiner",
+          "data.suite={suite}", "data.episodes={long_episodes}", "train.steps={stage2_long_steps}",
+          "data.base_policy={rynn_base}", "data.base_options.mode={rynn_mode}", "data.base_fraction=0.5"]
+    outputs: ["{out}/stage2_onpolicy/refiner"]
+  - name: eval_rynn_refined_onpolicy
+    run: [rynn-eval, --policy, "{rynn_base}", --mode, "{rynn_mode}", --refiner, "{out}/stage2_onpolicy/refiner",
+          --suite, "{suite}", --tasks, "{tasks}", --episodes, "{rynn_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/rynn_refined_onpolicy"]
+    outputs: ["{out}/eval/rynn_refined_onpolicy/results.json"]

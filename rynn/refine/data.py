@@ -3,6 +3,10 @@
 Per step: both views (uint8), their depth (float16, metres) and segmentation (uint8 entity ids, rynn.sim.env), the
 state and the expert's action. Per episode: the instruction and the ids of the entities it names, which are the
 goal predicates' arguments in goal order (rynn.sim.spec.TaskSpec.goal): the stage-1 region targets.
+
+Stages 2-3 draw each nominal chunk from one of two sources: synthetic errors on the expert's chunk
+(rynn.refine.errors), or, with `data.base_policy` set, with probability `data.base_fraction`, a base policy's own
+prediction at the recorded step (rynn.refine.base_chunks); the expert's chunk is the label either way.
 """
 
 from __future__ import annotations
@@ -16,18 +20,21 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from rynn.config import to_dict
+from rynn.config import ConfigError, to_dict
 from rynn.constants import VIEWS
 from rynn.refine.config import RefinerConfig
 from rynn.refine.errors import ActionErrorConfig, ActionErrors, perturb_window
 
 log = logging.getLogger(__name__)
 NO_REGION = -1  # region-id padding: a query with no named entity behind it gets no region loss
+NOT_RECORDED = ("errors", "base_policy", "base_options", "base_fraction")  # data keys outside RefinerDataConfig.key
 
 
 @dataclass
 class RefinerDataConfig:
-    """Which expert episodes to record: `episodes` init states per task from `first_init_state`."""
+    """Which expert episodes to record: `episodes` init states per task from `first_init_state`; and where stages
+    2-3 take nominal chunks from: `errors`, and `base_policy` (a rynn-eval `--policy` spec, with `base_options` its
+    `--mode`/`--policy-option` settings, e.g. {mode: discrete}) for a `base_fraction` of the chunks."""
 
     suite: str = "spatial"
     tasks: tuple[int, ...] | None = None  # None: every task of the suite
@@ -36,6 +43,9 @@ class RefinerDataConfig:
     image_size: int = 64
     max_steps: int | None = None  # cut every episode after this many steps (tests); None: until it ends
     errors: ActionErrorConfig = field(default_factory=ActionErrorConfig)
+    base_policy: str | None = None  # None: every nominal chunk is synthetic
+    base_options: dict = field(default_factory=dict)  # the loader's options: mode, device, PolicyConfig fields
+    base_fraction: float = 0.5  # with base_policy: the share of nominal chunks that are the base's predictions
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
@@ -44,10 +54,12 @@ class RefinerDataConfig:
             raise ValueError(f"data.max_steps must be >= 1 or null, got {self.max_steps}")
         if self.tasks is not None:
             self.tasks = tuple(int(t) for t in self.tasks)
+        if not 0.0 <= self.base_fraction <= 1.0:
+            raise ConfigError(f"data.base_fraction must be in [0, 1], got {self.base_fraction}")
 
     def key(self) -> str:
-        """A short hash of everything that changes the recorded episodes (the errors do not)."""
-        data = {k: v for k, v in to_dict(self).items() if k != "errors"}
+        """A short hash of everything that changes the recorded episodes (the nominal sources do not)."""
+        data = {k: v for k, v in to_dict(self).items() if k not in NOT_RECORDED}
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:12]
 
 
@@ -104,9 +116,14 @@ def record(config: RefinerDataConfig, region_queries: int, path: Path, progress:
 
 
 class RefinerData:
-    """The recorded episodes in memory, and batches for each stage (numpy, drawn from a passed-in generator)."""
+    """The recorded episodes in memory, and batches for each stage (numpy, drawn from a passed-in generator).
 
-    def __init__(self, path: Path, config: RefinerConfig) -> None:
+    `base`: a base policy's nominal at every step (rynn.refine.base_chunks.base_predictions), (N, K, A) for
+    chunk_anchor 'start', (N, A) for 'end'; chunk_batch takes a `base_fraction` of its nominal chunks from it.
+    """
+
+    def __init__(self, path: Path, config: RefinerConfig, base: np.ndarray | None = None,
+                 base_fraction: float = 0.5) -> None:
         with np.load(path) as f:
             self.arrays = {k: f[k] for k in f.files}
         self.config = config
@@ -114,6 +131,16 @@ class RefinerData:
         self.starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
         self.episode_of_step = np.repeat(np.arange(len(lengths)), lengths)  # (N,)
         self.texts = [str(t) for t in self.arrays["texts"]]
+        if base is not None:
+            a = self.arrays["action"].shape[1]
+            shape = (len(self), config.chunk_size, a) if config.chunk_anchor == "start" else (len(self), a)
+            if base.shape != shape:
+                raise ValueError(f"base predictions of shape {base.shape}, expected {shape} (steps, "
+                                 f"{'K, ' if len(shape) == 3 else ''}action dim) for chunk_anchor "
+                                 f"{config.chunk_anchor!r}")
+        if not 0.0 <= base_fraction <= 1.0:
+            raise ValueError(f"base_fraction must be in [0, 1], got {base_fraction}")
+        self.base, self.base_fraction = base, base_fraction
 
     def __len__(self) -> int:
         return len(self.episode_of_step)
@@ -142,22 +169,30 @@ class RefinerData:
         return out
 
     def chunk_batch(self, rng: np.random.Generator, batch: int, errors: ActionErrorConfig) -> dict:
-        """Stages 2-3: expert chunks (B, K, A) around a step, their synthetic nominal chunks and the observation at
-        the chunk's anchor step (its first step for chunk_anchor 'start', its last for 'end')."""
+        """Stages 2-3: expert chunks (B, K, A) around a step, their nominal chunks and the observation at the chunk's
+        anchor step (its first step for chunk_anchor 'start', its last for 'end'). With base predictions, each
+        nominal is the base's with probability base_fraction (`from_base` (B,) says which), else synthetic."""
         c = self.config
         steps = rng.integers(0, len(self), batch)
         offsets = np.arange(c.chunk_size) - (c.chunk_size - 1 if c.chunk_anchor == "end" else 0)
-        expert, nominal = [], []
+        expert, nominal, from_base = [], [], []
         for step in steps:
             e = self.episode_of_step[step]
             start, length = self.starts[e], self.arrays["lengths"][e]
             actions = self.arrays["action"][start:start + length]  # (T, A)
             index = np.clip(step - start + offsets, 0, length - 1)  # (K,), the episode's edges repeated
             expert.append(actions[index])
+            if self.base is not None:
+                from_base.append(rng.random() < self.base_fraction)
+                if from_base[-1]:
+                    nominal.append(self.base[step] if c.chunk_anchor == "start" else self.base[start + index])
+                    continue
             if rng.random() < errors.clean_prob:
                 nominal.append(actions[index].copy())
             else:
                 nominal.append(perturb_window(actions, index, ActionErrors.draw(errors, rng), errors.noise, rng))
         out = self._observations(steps)
         out["expert"], out["nominal"] = np.stack(expert).astype(np.float32), np.stack(nominal).astype(np.float32)
+        if self.base is not None:
+            out["from_base"] = np.asarray(from_base)
         return out

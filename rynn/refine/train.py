@@ -4,11 +4,13 @@
   train on smooth-L1 depth + BCE/Dice region (rynn.refine.losses; the seed's DINOv2 alignment term is dropped);
   the rest is frozen.
 - Stage 2, the full refiner (all but the stage-1 heads): nominal chunks are synthetic perturbations of the expert's
-  (rynn.refine.errors); the loss is Eq. 6. Nominal chunks from real base-policy predictions are not built yet.
+  (rynn.refine.errors) and, with `data.base_policy` set, for a `data.base_fraction` of them, the base policy's own
+  predictions on the recorded states (rynn.refine.base_chunks, computed once and cached beside the data); the loss
+  is Eq. 6.
 - Stage 3, adapter only: everything but the benchmark adapter's MLPs is frozen, trained on the action loss alone,
   on another suite's trajectories.
 
-Outputs under `out`: data-*.npz (the recorded episodes), refiner/ (config.json + model.safetensors, written at the
+Outputs under `out`: data-*.npz (the recorded episodes), data-*-base-*.npz (the base's predictions), refiner/ (config.json + model.safetensors, written at the
 end and on Ctrl-C), train_state.pt (optimizer and step: the same command resumes) and recipe.json.
 """
 
@@ -25,6 +27,7 @@ from tqdm.auto import tqdm
 
 from rynn.config import ConfigError, apply_overrides, from_dict, load_yaml, save_json, to_dict
 from rynn.refine.adapter import view_adapter
+from rynn.refine.base_chunks import base_predictions
 from rynn.refine.config import RefinerConfig
 from rynn.refine.data import RefinerData, RefinerDataConfig, record
 from rynn.refine.encoder import encode_text
@@ -158,7 +161,12 @@ def train(recipe: RefinerRecipe, progress: bool = True) -> Path:
     path = out / f"data-{recipe.data.suite}-{recipe.data.key()}-q{c.region_queries}.npz"
     with acc.main_process_first():
         record(recipe.data, c.region_queries, path, progress and acc.is_main_process)
-    data = RefinerData(path, c)
+    base = None
+    if recipe.stage != 1 and recipe.data.base_policy:  # stage 1 trains on geometry alone
+        with acc.main_process_first():
+            base = base_predictions(path, recipe.data.base_policy, recipe.data.base_options, c,
+                                    progress and acc.is_main_process)
+    data = RefinerData(path, c, base, recipe.data.base_fraction)
     params = set_trainable(model, recipe.stage)
     optimizer = torch.optim.AdamW(params, lr=recipe.train.lr, weight_decay=recipe.train.weight_decay)
     step = _resume(out, model, optimizer, recipe)
@@ -203,7 +211,7 @@ def _resume(out: Path, model: Refiner, optimizer: torch.optim.Optimizer, recipe:
     state_path, recipe_path = out / STATE_FILE, out / RECIPE_FILE
     if not (state_path.is_file() and is_refiner_folder(out / REFINER_DIR) and recipe_path.is_file()):
         return 0
-    saved = json.loads(recipe_path.read_text())
+    saved = to_dict(from_dict(RefinerRecipe, json.loads(recipe_path.read_text())))  # keys added since: defaults
     now = to_dict(recipe)
     if {k: v for k, v in saved.items() if k != "train"} != {k: v for k, v in now.items() if k != "train"}:
         raise ValueError(f"{out} holds a run of another recipe ({recipe_path}); use another `out` or delete it")
