@@ -18,13 +18,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: list[str]) -> int:
     start()  # before anything imports mujoco
+    from rynn.eval.policies import resolve_policy
     from rynn.refine.train import load_recipe, train
 
     p = argparse.ArgumentParser(prog="rynn.refine.train", description=__doc__.splitlines()[0])
     p.add_argument("recipe", help="e.g. recipes/refiner-stage2.yaml")
     p.add_argument("overrides", nargs="*", help="recipe overrides such as train.steps=20 data.episodes=1")
     args = p.parse_args(argv)
-    folder = train(load_recipe(args.recipe, args.overrides))
+    folder = train(load_recipe(args.recipe, args.overrides), resolve_base=resolve_policy)
     print(f"refiner written to {folder}")
     return 0
 

@@ -33,10 +33,12 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from rynn.constants import TASK, VIEWS
-from rynn.eval.policies import SEED_METHOD, resolve_policy
 from rynn.refine.config import RefinerConfig
 
 log = logging.getLogger(__name__)
+# (spec, options) -> a rynn-eval policy factory: rynn.eval.policies.resolve_policy, which sits a layer above this
+# package (tests/test_import_layers.py), so the entry point passes it in (rynn.cli.refine)
+Resolver = Callable[[str, Mapping[str, Any]], Callable[[Any], Any]]
 SIM_ONLY_BASES = ("expert", "noisy-expert")  # built-ins that read the simulator, which recorded steps do not have
 PARTIAL_EVERY_S = 60.0
 
@@ -107,10 +109,11 @@ def _load(path: Path, key: dict[str, Any], steps: int) -> tuple[np.ndarray, int]
 
 
 def base_predictions(data_path: str | Path, spec: str, options: Mapping[str, Any] | None, config: RefinerConfig,
-                     progress: bool = True, factory: Callable[[Any], Any] | None = None) -> np.ndarray:
+                     progress: bool = True, *, resolve: Resolver) -> np.ndarray:
     """The base's nominal for every recorded step (module docstring): (N, K, A) or (N, A), cached.
 
-    `factory` (a rynn-eval policy factory) replaces resolve_policy(spec, options); `spec` still names the cache.
+    `resolve(spec, options)` gives the base's policy factory (rynn.eval.policies.resolve_policy, or a test's own);
+    it is only called when the predictions are not cached yet.
     """
     data_path = Path(data_path)
     anchor, k = config.chunk_anchor, config.chunk_size
@@ -127,7 +130,7 @@ def base_predictions(data_path: str | Path, spec: str, options: Mapping[str, Any
                          "use a checkpoint folder (or random, noop)")
     if images.shape[1] != len(VIEWS):
         raise ValueError(f"{data_path} has {images.shape[1]} views per step, expected {len(VIEWS)} ({list(VIEWS)})")
-    factory = factory or resolve_policy(spec, options)
+    factory = resolve(spec, dict(options or {}))
     _check_factory(factory, spec, images.shape[2], state.shape[1])
     base = factory(None)
     action_dim, starts = actions.shape[1], np.concatenate([[0], np.cumsum(lengths)[:-1]])
@@ -141,7 +144,7 @@ def base_predictions(data_path: str | Path, spec: str, options: Mapping[str, Any
     try:
         with tqdm(total=len(lengths), initial=done, desc=f"base {spec}", disable=not progress) as bar:
             for e in range(done, len(lengths)):
-                seeder = getattr(base, SEED_METHOD, None)
+                seeder = getattr(base, "seed", None)  # the Policy contract's optional seed(seed)
                 if callable(seeder):
                     seeder(e)
                 base.reset()

@@ -10,8 +10,9 @@
 - Stage 3, adapter only: everything but the benchmark adapter's MLPs is frozen, trained on the action loss alone,
   on another suite's trajectories.
 
-Outputs under `out`: data-*.npz (the recorded episodes), data-*-base-*.npz (the base's predictions), refiner/ (config.json + model.safetensors, written at the
-end and on Ctrl-C), train_state.pt (optimizer and step: the same command resumes) and recipe.json.
+Outputs under `out`: data-*.npz (the recorded episodes), data-*-base-*.npz (the base's predictions), refiner/
+(config.json + model.safetensors, written at the end and on Ctrl-C), train_state.pt (optimizer and step: the same
+command resumes) and recipe.json.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from tqdm.auto import tqdm
 
 from rynn.config import ConfigError, apply_overrides, from_dict, load_yaml, save_json, to_dict
 from rynn.refine.adapter import view_adapter
-from rynn.refine.base_chunks import base_predictions
+from rynn.refine.base_chunks import Resolver, base_predictions
 from rynn.refine.config import RefinerConfig
 from rynn.refine.data import RefinerData, RefinerDataConfig, record
 from rynn.refine.encoder import encode_text
@@ -145,8 +146,9 @@ def stage_loss(model: Refiner, data: RefinerData, stage: int, rng: np.random.Gen
     return loss, {**parts, "nominal": baseline}
 
 
-def train(recipe: RefinerRecipe, progress: bool = True) -> Path:
-    """Run the recipe's stage; return the refiner folder it wrote."""
+def train(recipe: RefinerRecipe, progress: bool = True, resolve_base: Resolver | None = None) -> Path:
+    """Run the recipe's stage; return the refiner folder it wrote. `resolve_base` resolves `data.base_policy`
+    (rynn.eval.policies.resolve_policy, which `python -m rynn.refine.train` passes)."""
     from accelerate import Accelerator
     from accelerate.utils import set_seed
 
@@ -163,9 +165,12 @@ def train(recipe: RefinerRecipe, progress: bool = True) -> Path:
         record(recipe.data, c.region_queries, path, progress and acc.is_main_process)
     base = None
     if recipe.stage != 1 and recipe.data.base_policy:  # stage 1 trains on geometry alone
+        if resolve_base is None:
+            raise ConfigError(f"data.base_policy={recipe.data.base_policy!r} needs a policy resolver: run "
+                              "`python -m rynn.refine.train`, or pass resolve_base=rynn.eval.policies.resolve_policy")
         with acc.main_process_first():
             base = base_predictions(path, recipe.data.base_policy, recipe.data.base_options, c,
-                                    progress and acc.is_main_process)
+                                    progress and acc.is_main_process, resolve=resolve_base)
     data = RefinerData(path, c, base, recipe.data.base_fraction)
     params = set_trainable(model, recipe.stage)
     optimizer = torch.optim.AdamW(params, lr=recipe.train.lr, weight_decay=recipe.train.weight_decay)

@@ -8,6 +8,7 @@ import pytest
 
 from rynn.config import ConfigError
 from rynn.constants import ACTION_DIM, STATE_DIM, TASK, VIEWS
+from rynn.eval.policies import resolve_policy
 from rynn.pipeline.stages import load_pipeline
 from rynn.refine.base_chunks import base_predictions, cache_path
 from rynn.refine.data import RefinerData, RefinerDataConfig
@@ -67,7 +68,8 @@ class FakeChunkBase:
 
 
 def factory_of(policy):
-    return lambda env: policy
+    """A resolver (spec, options) -> factory whose policy is `policy` whatever the spec."""
+    return lambda spec, options: (lambda env: policy)
 
 
 def window(step: int, k: int) -> np.ndarray:
@@ -102,7 +104,7 @@ def data_path(tmp_path):
 @pytest.mark.parametrize("length", [3, 6])
 def test_start_anchored_predictions_are_the_base_chunks_cut_or_padded_to_k(data_path, tiny_config, length):
     config = dataclasses.replace(tiny_config, chunk_anchor="start")
-    got = base_predictions(data_path, "fake", {}, config, progress=False, factory=factory_of(FakeChunkBase(length)))
+    got = base_predictions(data_path, "fake", {}, config, progress=False, resolve=factory_of(FakeChunkBase(length)))
     k = config.chunk_size
     want = np.stack([np.concatenate([c, np.repeat(c[-1:], k, axis=0)])[:k] for c in direct_chunks(data_path, length)])
     np.testing.assert_array_equal(got, want)
@@ -113,7 +115,7 @@ def test_start_anchored_predictions_are_the_base_chunks_cut_or_padded_to_k(data_
 
 
 def test_end_anchored_windows_are_assembled_like_the_expert_windows(data_path, tiny_config):
-    got = base_predictions(data_path, "fake", {}, tiny_config, progress=False, factory=factory_of(FakeChunkBase()))
+    got = base_predictions(data_path, "fake", {}, tiny_config, progress=False, resolve=factory_of(FakeChunkBase()))
     want = np.stack(direct_chunks(data_path, 3, "select_action"))  # a chunk base plays its chunk out
     assert want[:, 1].tolist() == [1, 1, 1, 2, 2, 1, 1, 1]  # re-planned after 3 steps, and at each reset
     np.testing.assert_array_equal(got, want)
@@ -128,7 +130,7 @@ def test_end_anchored_windows_are_assembled_like_the_expert_windows(data_path, t
 
 
 def test_base_fraction_sets_which_nominals_are_the_base_s(data_path, tiny_config):
-    base = base_predictions(data_path, "fake", {}, tiny_config, progress=False, factory=factory_of(FakeChunkBase()))
+    base = base_predictions(data_path, "fake", {}, tiny_config, progress=False, resolve=factory_of(FakeChunkBase()))
     errors = ActionErrorConfig(clean_prob=0.0)
     for fraction, expected in ((1.0, True), (0.0, False)):
         batch = RefinerData(data_path, tiny_config, base, fraction).chunk_batch(np.random.default_rng(1), 32, errors)
@@ -157,10 +159,10 @@ def test_without_a_base_the_batch_is_the_synthetic_one_drawn_as_before(data_path
 
 def test_the_cache_is_reused_and_named_by_spec_options_and_anchor(data_path, tiny_config):
     first = FakeChunkBase()
-    got = base_predictions(data_path, "fake", {"mode": "discrete"}, tiny_config, False, factory_of(first))
+    got = base_predictions(data_path, "fake", {"mode": "discrete"}, tiny_config, False, resolve=factory_of(first))
     again = FakeChunkBase()
     np.testing.assert_array_equal(
-        base_predictions(data_path, "fake", {"mode": "discrete"}, tiny_config, False, factory_of(again)), got)
+        base_predictions(data_path, "fake", {"mode": "discrete"}, tiny_config, False, resolve=factory_of(again)), got)
     assert first.calls == 3 and again.calls == 0  # chunks of 3: at steps 0 and 3, and at the second reset
     path = cache_path(data_path, "fake", {"mode": "discrete"}, "end", tiny_config.chunk_size)
     assert path.is_file() and path.parent == data_path.parent and path.name.startswith(data_path.stem)
@@ -174,10 +176,10 @@ def test_the_cache_is_reused_and_named_by_spec_options_and_anchor(data_path, tin
 
 def test_an_interrupted_run_keeps_its_finished_episodes_and_goes_on(data_path, tiny_config):
     with pytest.raises(KeyboardInterrupt):  # in the second episode (steps 5-7)
-        base_predictions(data_path, "fake", {}, tiny_config, False, factory_of(FakeChunkBase(fail_at=6)))
+        base_predictions(data_path, "fake", {}, tiny_config, False, resolve=factory_of(FakeChunkBase(fail_at=6)))
     assert not cache_path(data_path, "fake", {}, "end", 4).is_file()
     rest = FakeChunkBase()
-    got = base_predictions(data_path, "fake", {}, tiny_config, False, factory_of(rest))
+    got = base_predictions(data_path, "fake", {}, tiny_config, False, resolve=factory_of(rest))
     assert rest.calls == 1  # only the second episode again: one 3-step chunk for its 3 steps
     np.testing.assert_array_equal(got, np.stack(direct_chunks(data_path, 3, "select_action")))
     assert [p.name for p in data_path.parent.iterdir() if "partial" in p.name or "tmp" in p.name] == []
@@ -188,7 +190,8 @@ def test_a_rynn_checkpoint_resolves_like_rynn_eval(tmp_path, tiny_config, tiny_c
 
     data_path = write_data(tmp_path / "data.npz", size=32)
     config = dataclasses.replace(tiny_config, chunk_anchor="start")
-    got = base_predictions(data_path, str(tiny_checkpoint), {"mode": "continuous"}, config, progress=False)
+    got = base_predictions(data_path, str(tiny_checkpoint), {"mode": "continuous"}, config, progress=False,
+                           resolve=resolve_policy)
     policy = RynnPolicy.from_pretrained(tiny_checkpoint, mode="continuous", device="cpu")
     with np.load(data_path) as f:
         images, state = f["images"], f["state"]
@@ -198,7 +201,8 @@ def test_a_rynn_checkpoint_resolves_like_rynn_eval(tmp_path, tiny_config, tiny_c
                                              "state": state[step], TASK: TEXTS[0]})
         np.testing.assert_allclose(got[step], np.concatenate([chunk, chunk[-1:]])[:4], atol=1e-5)
     with pytest.raises(ValueError, match="trained on 32 px renders.*8 px"):
-        base_predictions(write_data(tmp_path / "small.npz"), str(tiny_checkpoint), {}, config, progress=False)
+        base_predictions(write_data(tmp_path / "small.npz"), str(tiny_checkpoint), {}, config, progress=False,
+                         resolve=resolve_policy)
 
 
 def test_bad_base_fraction_and_shapes_are_named(data_path, tiny_config):
@@ -208,13 +212,14 @@ def test_bad_base_fraction_and_shapes_are_named(data_path, tiny_config):
         load_recipe(ROOT / "recipes/refiner-stage2.yaml", ["data.base_fraction=-0.1"])
     with pytest.raises(ValueError, match=r"shape \(3, 6\).*expected \(K', 7\)"):
         base_predictions(data_path, "fake", {}, dataclasses.replace(tiny_config, chunk_anchor="start"), False,
-                         factory_of(FakeChunkBase(dim=6)))
+                         resolve=factory_of(FakeChunkBase(dim=6)))
     with pytest.raises(ValueError, match=r"shape \(6,\) at step 0 \(episode 0\), expected \(7,\)"):
-        base_predictions(data_path, "fake", {}, tiny_config, False, factory_of(FakeChunkBase(dim=6)))
+        base_predictions(data_path, "fake", {}, tiny_config, False, resolve=factory_of(FakeChunkBase(dim=6)))
     with pytest.raises(ValueError, match=r"shape \(8, 3\), expected \(8, 7\)"):
         RefinerData(data_path, tiny_config, np.zeros((8, 3), np.float32))
     with pytest.raises(ValueError, match="'noisy-expert'.*simulator"):
-        base_predictions(data_path, "noisy-expert", {}, tiny_config, progress=False)
+        base_predictions(data_path, "noisy-expert", {}, tiny_config, progress=False,
+                         resolve=resolve_policy)
 
 
 def test_the_recipe_stage_trains_on_the_rynn_base_with_stage2_long_s_episodes():
@@ -247,7 +252,9 @@ def test_stage_2_trains_on_a_built_in_base_s_predictions(tmp_path):
         "train.steps=2", "train.batch_size=2", "model.hidden=32", "model.heads=2", "model.region_queries=2",
         "model.image_size=32"])
     data_path = write_data(tmp_path / f"data-spatial-{recipe.data.key()}-q2.npz", size=32)  # recorded already
-    train(recipe, progress=False)
+    with pytest.raises(ConfigError, match="data.base_policy='noop' needs a policy resolver"):
+        train(recipe, progress=False)
+    train(recipe, progress=False, resolve_base=resolve_policy)
     cached = cache_path(data_path, "noop", {}, "end", 8)  # the default refiner: K = 8, end-anchored
     assert cached.is_file()
     with np.load(cached) as f:  # the noop base: no motion, the gripper open, at every step
