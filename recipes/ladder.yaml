@@ -285,6 +285,13 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_short_refit_continuous"]
     outputs: ["{out}/eval/small_dart_xyz_short_refit_continuous/results.json"]
+  # their discrete heads (parallel decoding), on the same 100 episodes
+  - name: "eval_{run}_discrete"
+    foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short]}]
+    run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, discrete, --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_discrete"]
+    outputs: ["{out}/eval/{run}_discrete/results.json"]
   - name: results
     builtin: results
     args:
