@@ -218,3 +218,5 @@ def test_head_lr_scale_gives_the_continuous_head_its_own_rate_through_the_schedu
         assert lrs == [1.0, 4.0]
     with pytest.raises(ConfigError, match="head_lr_scale"):
         TrainConfig(head_lr_scale=0.0)
+    plain = rt.build_optimizer(model, TrainConfig(lr=1e-3, fused_adamw=False))  # the two groups of before
+    assert [g["weight_decay"] for g in plain.param_groups] == [0.05, 0.0]

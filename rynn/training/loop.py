@@ -42,12 +42,17 @@ class NonFiniteLossError(RuntimeError):
 
 
 def build_optimizer(model: torch.nn.Module, cfg: TrainConfig) -> torch.optim.Optimizer:
-    """AdamW with weight decay on matrices only (not on norm gains or biases); the continuous action head's
-    parameters (`action_head.*`) learn at lr * head_lr_scale. The schedule scales every group alike."""
+    """AdamW with weight decay on matrices only (not on norm gains or biases). With head_lr_scale != 1 the
+    continuous action head's parameters (`action_head.*`) get their own groups at lr * head_lr_scale; the schedule
+    scales every group alike. At 1 the groups are the two of a run without the option, so its state resumes."""
+    named = [(n, p) for n, p in model.named_parameters() if p.requires_grad]
+    if cfg.head_lr_scale == 1.0:
+        parts = [[p for _, p in named]]
+    else:
+        head = [n.startswith(HEAD_PREFIX) for n, _ in named]
+        parts = [[p for (_, p), h in zip(named, head) if not h], [p for (_, p), h in zip(named, head) if h]]
     groups = []
-    for is_head in (False, True):
-        params = [p for n, p in model.named_parameters() if p.requires_grad and n.startswith(HEAD_PREFIX) == is_head]
-        lr = cfg.lr * (cfg.head_lr_scale if is_head else 1.0)
+    for params, lr in zip(parts, (cfg.lr, cfg.lr * cfg.head_lr_scale)):
         groups += [
             {"params": [p for p in params if p.ndim >= 2], "weight_decay": cfg.weight_decay, "lr": lr},
             {"params": [p for p in params if p.ndim < 2], "weight_decay": 0.0, "lr": lr},
