@@ -292,6 +292,20 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_discrete"]
     outputs: ["{out}/eval/{run}_discrete/results.json"]
+  # Section 14, the head lever inside the budget on MuJoCo 4.1.0's DART demos: small_dart_xyz_short (re-run on
+  # them) refit for section 12's {refit_steps} steps, not section 13's {refit_short_steps}: 3000 steps of the main run
+  # (about 55 min alone on a core) plus the extraction and 2000 refit steps (about 55 min) fill the 2-hour budget.
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_short,refit_small_dart_xyz_short_full
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_short_refit_full_continuous
+  - name: refit_small_dart_xyz_short_full
+    run: [rynn-refit-head, "{out}/small_dart_xyz_short/checkpoints/last", --out,
+          "{out}/small_dart_xyz_short_refit_full", --steps, "{refit_steps}"]
+    outputs: ["{out}/small_dart_xyz_short_refit_full/head_refit.json"]
+  - name: eval_small_dart_xyz_short_refit_full_continuous
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_short_refit_full", --mode, continuous, --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_short_refit_full_continuous"]
+    outputs: ["{out}/eval/small_dart_xyz_short_refit_full_continuous/results.json"]
   - name: results
     builtin: results
     args:

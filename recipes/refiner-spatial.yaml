@@ -28,6 +28,10 @@ vars:
   rynn_base: runs/ladder/small_dart_xyz/checkpoints/last
   rynn_mode: discrete
   rynn_episodes: 10              # per task: init states 40-49, the ladder's 100 held-out episodes
+  ablation_episodes: 10          # per task: the ablations' evaluations on init states 40-49, 100 episodes
+  stage3_suite: object           # stage 3's held-out suite: only the adapter tunes on its trajectories
+  stage3_episodes: 10            # per task: 100 trajectories (init states 0-9)
+  stage3_steps: 200
   accelerate_config: recipes/accelerate/cpu.yaml
 stages:
   - name: stage1
@@ -97,3 +101,57 @@ stages:
           --suite, "{suite}", --tasks, "{tasks}", --episodes, "{rynn_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/rynn_refined_onpolicy"]
     outputs: ["{out}/eval/rynn_refined_onpolicy/results.json"]
+  # The seed's ablations (Experiments: ablations), each stage 2 changed in one thing: without the gate (gamma = 1),
+  # without the region tokens (C = G), without stage 1 (the refiner from scratch), and 3 trajectories a task instead
+  # of 10 (30 against 100). They share stage 1's recording (data_dir) and stage 2's steps, and are evaluated with
+  # stage 2 and the bare noisy expert on the same 100 held-out episodes (init states 40-49):
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage1,stage2,stage2_nogate,stage2_noregions,stage2_nostage1,stage2_traj3
+  #   rynn-pipeline recipes/refiner-spatial.yaml --only eval_ablation_noisy_expert,eval_ablation_stage2,eval_ablation_stage2_nogate,eval_ablation_stage2_noregions,eval_ablation_stage2_nostage1,eval_ablation_stage2_traj3
+  - name: "stage2_{ablation}"
+    foreach: [{ablation: [nogate], change: ["model.use_gate=false"]},
+              {ablation: [noregions], change: ["model.use_regions=false"]},
+              {ablation: [traj3], change: ["data.episodes=3"]}]
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_{ablation}", "init_from={out}/stage1/refiner",
+          "data_dir={out}/stage1", "data.suite={suite}", "data.episodes={train_episodes}",
+          "train.steps={stage2_steps}", "{change}"]
+    outputs: ["{out}/stage2_{ablation}/refiner"]
+  # without stage 1: stage 1's model keys (refiner-stage1.yaml) given here, since nothing is initialised from it
+  - name: stage2_nostage1
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_nostage1", init_from=null, "data_dir={out}/stage1",
+          "data.suite={suite}", "data.episodes={train_episodes}", "train.steps={stage2_steps}", model.chunk_size=8,
+          model.chunk_anchor=end, model.hidden=64, model.heads=4, model.image_size=64, model.patch=8,
+          model.region_queries=4]
+    outputs: ["{out}/stage2_nostage1/refiner"]
+  - name: eval_ablation_noisy_expert
+    run: [rynn-eval, --policy, noisy-expert, --suite, "{suite}", --tasks, "{tasks}", --episodes, "{ablation_episodes}",
+          --first-init-state, "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64",
+          --out, "{out}/eval/ablation_noisy_expert"]
+    outputs: ["{out}/eval/ablation_noisy_expert/results.json"]
+  - name: "eval_ablation_{run}"
+    foreach: [{run: [stage2, stage2_nogate, stage2_noregions, stage2_nostage1, stage2_traj3]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
+          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
+    outputs: ["{out}/eval/ablation_{run}/results.json"]
+  # Stage 3, the transfer (seed 000, stage 3): stage 2's refiner, trained on spatial, with only its benchmark adapter
+  # tuned on {stage3_episodes} trajectories a task of the {stage3_suite} suite; the noisy expert on that suite's
+  # held-out init states 40-49 bare, with the spatial refiner as it is, and with the tuned one:
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage3,eval_transfer_noisy_expert,eval_transfer_stage2,eval_transfer_stage3
+  - name: stage3
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage3.yaml, "out={out}/stage3", "init_from={out}/stage2/refiner",
+          "data.suite={stage3_suite}", "data.episodes={stage3_episodes}", "train.steps={stage3_steps}"]
+    outputs: ["{out}/stage3/refiner"]
+  - name: eval_transfer_noisy_expert
+    run: [rynn-eval, --policy, noisy-expert, --suite, "{stage3_suite}", --episodes, "{ablation_episodes}",
+          --first-init-state, "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64",
+          --out, "{out}/eval/transfer_noisy_expert"]
+    outputs: ["{out}/eval/transfer_noisy_expert/results.json"]
+  - name: "eval_transfer_{run}"
+    foreach: [{run: [stage2, stage3]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{stage3_suite}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
+          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/transfer_{run}"]
+    outputs: ["{out}/eval/transfer_{run}/results.json"]

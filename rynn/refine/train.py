@@ -10,7 +10,8 @@
 - Stage 3, adapter only: everything but the benchmark adapter's MLPs is frozen, trained on the action loss alone,
   on another suite's trajectories.
 
-Outputs under `out`: data-*.npz (the recorded episodes), data-*-base-*.npz (the base's predictions), refiner/
+Outputs under `out`: data-*.npz (the recorded episodes), data-*-base-*.npz (the base's predictions; both under
+`data_dir` instead when it is set), refiner/
 (config.json + model.safetensors, written at the end and on Ctrl-C), train_state.pt (optimizer and step: the same
 command resumes) and recipe.json.
 """
@@ -64,12 +65,15 @@ class RefinerTrainConfig:
 @dataclass
 class RefinerRecipe:
     """One stage's run. With `init_from` (the previous stage's refiner/ folder) the model starts from it, its
-    config updated by the recipe's `model` keys (loss weights, say; a key that changes a tensor's shape fails)."""
+    config updated by the recipe's `model` keys (loss weights, say; a key that changes a tensor's shape fails).
+    `data_dir` is where the recorded episodes (and the base's cached predictions) are kept, `out` if unset: runs
+    that differ only in the model or the steps, such as ablations, then share one recording."""
 
     name: str = "refiner"
     stage: int = 2
     out: str = "runs/refiner"
     init_from: str | None = None
+    data_dir: str | None = None
     model: dict = field(default_factory=dict)
     data: RefinerDataConfig = field(default_factory=RefinerDataConfig)
     train: RefinerTrainConfig = field(default_factory=RefinerTrainConfig)
@@ -160,7 +164,7 @@ def train(recipe: RefinerRecipe, progress: bool = True, resolve_base: Resolver |
     if recipe.data.image_size != c.image_size:
         raise ConfigError(f"data.image_size ({recipe.data.image_size}) must equal the refiner's image_size "
                           f"({c.image_size}): the depth and region targets are at that size")
-    path = out / f"data-{recipe.data.suite}-{recipe.data.key()}-q{c.region_queries}.npz"
+    path = Path(recipe.data_dir or out) / f"data-{recipe.data.suite}-{recipe.data.key()}-q{c.region_queries}.npz"
     with acc.main_process_first():
         record(recipe.data, c.region_queries, path, progress and acc.is_main_process)
     base = None

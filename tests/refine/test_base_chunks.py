@@ -225,7 +225,7 @@ def test_bad_base_fraction_and_shapes_are_named(data_path, tiny_config):
 def test_the_recipe_stage_trains_on_the_rynn_base_with_stage2_long_s_episodes():
     p = load_pipeline(ROOT / "recipes/refiner-spatial.yaml")
     names = [s.name for s in p.stages]
-    assert names[-2:] == ["stage2_onpolicy", "eval_rynn_refined_onpolicy"]
+    assert {"stage2_onpolicy", "eval_rynn_refined_onpolicy"} <= set(names)
 
     def recipe(name):
         argv = [p.fill(a) for a in next(s for s in p.stages if s.name == name).run]

@@ -50,3 +50,13 @@ def test_stage_3_trains_only_adapter_parameters(tiny_config):
 def test_stage_3_needs_a_refiner_to_start_from(tmp_path):
     with pytest.raises(ValueError, match="init_from"):
         load_recipe(RECIPES / "refiner-stage3.yaml", ["init_from=null"])
+
+
+def test_a_run_with_data_dir_reads_that_recording_and_records_nothing_itself(tmp_path):
+    s1 = _run(tmp_path, 1)
+    recorded = sorted(s1.parent.glob("data-*.npz"))
+    overrides = [o for o in TINY if not o.startswith("model.")]
+    s2 = train(load_recipe(RECIPES / "refiner-stage2.yaml", overrides + [
+        f"out={tmp_path / 'ablation'}", f"init_from={s1}", f"data_dir={s1.parent}"]), progress=False)
+    assert len(recorded) == 1 and not list(s2.parent.glob("data-*.npz"))
+    assert sorted(s1.parent.glob("data-*.npz")) == recorded  # the same file was read, none added beside it

@@ -1,0 +1,84 @@
+"""recipes/refiner-spatial.yaml: each ablation is stage 2 changed in its lever only, and the transfer tunes stage 2's
+refiner on the other suite; every comparison is evaluated on the same episodes."""
+
+from pathlib import Path
+
+from rynn.config import to_dict
+from rynn.pipeline.stages import load_pipeline
+from rynn.refine.config import RefinerConfig
+from rynn.refine.train import build_model, load_recipe
+
+ROOT = Path(__file__).resolve().parents[2]
+PIPELINE = load_pipeline(ROOT / "recipes/refiner-spatial.yaml")
+
+
+def _argv(name):
+    return [PIPELINE.fill(a) for a in next(s for s in PIPELINE.stages if s.name == name).run]
+
+
+def _recipe(name):
+    argv = _argv(name)
+    i = argv.index("rynn.refine.train")
+    return load_recipe(ROOT / argv[i + 1], argv[i + 2:])
+
+
+def _differences(a, b, prefix=""):
+    """Dotted keys whose values differ between two nested dicts."""
+    keys = set(a) | set(b)
+    out = []
+    for k in sorted(keys):
+        x, y = a.get(k), b.get(k)
+        if isinstance(x, dict) and isinstance(y, dict):
+            out += _differences(x, y, f"{prefix}{k}.")
+        elif x != y:
+            out.append(f"{prefix}{k}")
+    return out
+
+
+def test_each_ablation_is_stage_2_changed_in_its_lever_only():
+    base = to_dict(_recipe("stage2"))
+    levers = {"stage2_nogate": ["model.use_gate"], "stage2_noregions": ["model.use_regions"],
+              "stage2_traj3": ["data.episodes"]}
+    for name, lever in levers.items():
+        recipe = to_dict(_recipe(name))
+        assert _differences(base, recipe) == sorted(lever + ["data_dir", "out"]), name
+    assert _recipe("stage2_traj3").data.episodes == 3 and _recipe("stage2").data.episodes == 10
+
+
+def test_the_ablation_without_stage_1_builds_the_model_stage_1_would_have_given():
+    stage1, nostage1 = _recipe("stage1"), _recipe("stage2_nostage1")
+    assert nostage1.init_from is None and _recipe("stage2").init_from == f"{stage1.out}/refiner"
+    fresh = build_model(nostage1).config.to_dict()
+    expected = RefinerConfig.from_dict({**stage1.model, **_recipe("stage2").model}).to_dict()
+    assert fresh == expected
+    assert _differences(to_dict(_recipe("stage2")), to_dict(nostage1)) == ["data_dir", "init_from", "model.chunk_anchor",
+        "model.chunk_size", "model.heads", "model.hidden", "model.image_size", "model.patch",
+        "model.region_queries", "out"]  # the model keys only restate stage 1's
+
+
+def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the_episodes():
+    for name in ("stage2_nogate", "stage2_noregions", "stage2_nostage1"):  # stage 2 records the same episodes itself
+        assert _recipe(name).data_dir == _recipe("stage1").out, name
+        assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
+    assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
+    evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
+    assert len(evals) == 6
+    bare = evals.pop("eval_ablation_noisy_expert")
+    for name, argv in evals.items():
+        run = name.removeprefix("eval_ablation_")
+        assert argv[argv.index("--refiner") + 1] == f"{_recipe(run).out}/refiner"
+        assert [a for a in argv if a not in bare] == ["--refiner", f"{_recipe(run).out}/refiner",
+                                                      argv[argv.index("--out") + 1]], name
+
+
+def test_the_transfer_tunes_stage_2_s_adapter_on_the_other_suite_and_compares_on_its_episodes():
+    stage3 = _recipe("stage3")
+    assert stage3.stage == 3 and stage3.init_from == f"{_recipe('stage2').out}/refiner"
+    assert stage3.data.suite == "object" != _recipe("stage2").data.suite
+    assert stage3.data.episodes * 10 == 100  # 100 trajectories: 10 tasks
+    bare = _argv("eval_transfer_noisy_expert")
+    assert bare[bare.index("--suite") + 1] == "object"
+    for run in ("stage2", "stage3"):
+        argv = _argv(f"eval_transfer_{run}")
+        assert [a for a in argv if a not in bare] == ["--refiner", f"{_recipe(run).out}/refiner",
+                                                      argv[argv.index("--out") + 1]], run
