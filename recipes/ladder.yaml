@@ -260,13 +260,17 @@ stages:
   #       --out runs/ladder/cache/spatial_dart_xyz
   #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_headlr &
   #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_short,refit_small_dart_xyz_short &
+  # Section 14 adds small_dart_xyz_short_wm0, RynnVLA-002's own ablation at this budget: the policy alone
+  # (wm_ratio 0), every item a policy sample, against the unified model's 0.2:
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_short_wm0
   - name: "train_small_dart_xyz_{lever}"
-    foreach: [{lever: [headlr], steps: ["{steps_long}"], scale: ["{head_lr_scale}"]},
-              {lever: [short], steps: ["{steps_short}"], scale: ["1.0"]}]
+    foreach: [{lever: [headlr], steps: ["{steps_long}"], scale: ["{head_lr_scale}"], wm: ["0.2"]},
+              {lever: [short], steps: ["{steps_short}"], scale: ["1.0"], wm: ["0.2"]},
+              {lever: [short_wm0], steps: ["{steps_short}"], scale: ["1.0"], wm: ["0.0"]}]
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}",
           "name=small_dart_xyz_{lever}", "out_dir={out}", "data.datasets=[{out}/data/{suite},{out}/data/{suite}_dart_xyz]",
           "data.tokenizers={out}/tokenizers", "data.cache_dir={out}/cache", "train.steps={steps}",
-          "train.eval_every=250", "train.save_every=250", "model.history=1", "data.wm_ratio=0.2",
+          "train.eval_every=250", "train.save_every=250", "model.history=1", "data.wm_ratio={wm}",
           "model.backbone.hidden_size=128", "model.backbone.intermediate_size=344", "data.group_by_kind=true",
           "train.head_lr_scale={scale}"]
     outputs: ["{out}/small_dart_xyz_{lever}/checkpoints/last"]
@@ -275,7 +279,7 @@ stages:
           --steps, "{refit_short_steps}"]
     outputs: ["{out}/small_dart_xyz_short_refit/head_refit.json"]
   - name: "eval_{run}_continuous"
-    foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short]}]
+    foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short, small_dart_xyz_short_wm0]}]
     run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, continuous, --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_continuous"]
@@ -287,7 +291,7 @@ stages:
     outputs: ["{out}/eval/small_dart_xyz_short_refit_continuous/results.json"]
   # their discrete heads (parallel decoding), on the same 100 episodes
   - name: "eval_{run}_discrete"
-    foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short]}]
+    foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short, small_dart_xyz_short_wm0]}]
     run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, discrete, --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_discrete"]

@@ -174,6 +174,8 @@ def test_ladder_rungs_differ_in_their_lever():
     assert sorted(set(runs["small_dart_xyz_short"]) ^ set(runs["small_dart_xyz"])) == [  # fewer steps, the same rate
         "name=small_dart_xyz", "name=small_dart_xyz_short", "train.head_lr_scale=1.0", "train.steps=3000",
         "train.steps=4500"]
+    assert sorted(set(runs["small_dart_xyz_short_wm0"]) ^ set(runs["small_dart_xyz_short"])) == [  # the policy alone
+        "data.wm_ratio=0.0", "data.wm_ratio=0.2", "name=small_dart_xyz_short", "name=small_dart_xyz_short_wm0"]
     full = next(s for s in p.stages if s.name == "refit_small_dart_xyz_short_full")  # section 12's refit steps
     assert [p.fill(a) for a in full.run] == ["rynn-refit-head", "runs/ladder/small_dart_xyz_short/checkpoints/last",
                                              "--out", "runs/ladder/small_dart_xyz_short_refit_full", "--steps", "2000"]
