@@ -105,12 +105,15 @@ stages:
   # without the region tokens (C = G), without stage 1 (the refiner from scratch), and 3 trajectories a task instead
   # of 10 (30 against 100). They share stage 1's recording (data_dir) and stage 2's steps, and are evaluated with
   # stage 2 and the bare noisy expert on the same 100 held-out episodes (init states 40-49):
+  # stage2_lgate0 is not one of the seed's ablations but the lever they point to: the gate kept, its L1 term off
+  # (lambda_gate 0), since the trained gate stays nearly shut (benchmarks/refiner_gate.py).
   #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage1,stage2,stage2_nogate,stage2_noregions,stage2_nostage1,stage2_traj3
   #   rynn-pipeline recipes/refiner-spatial.yaml --only eval_ablation_noisy_expert,eval_ablation_stage2,eval_ablation_stage2_nogate,eval_ablation_stage2_noregions,eval_ablation_stage2_nostage1,eval_ablation_stage2_traj3
   - name: "stage2_{ablation}"
     foreach: [{ablation: [nogate], change: ["model.use_gate=false"]},
               {ablation: [noregions], change: ["model.use_regions=false"]},
-              {ablation: [traj3], change: ["data.episodes=3"]}]
+              {ablation: [traj3], change: ["data.episodes=3"]},
+              {ablation: [lgate0], change: ["model.lambda_gate=0.0"]}]
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
           recipes/refiner-stage2.yaml, "out={out}/stage2_{ablation}", "init_from={out}/stage1/refiner",
           "data_dir={out}/stage1", "data.suite={suite}", "data.episodes={train_episodes}",
@@ -130,7 +133,7 @@ stages:
           --out, "{out}/eval/ablation_noisy_expert"]
     outputs: ["{out}/eval/ablation_noisy_expert/results.json"]
   - name: "eval_ablation_{run}"
-    foreach: [{run: [stage2, stage2_nogate, stage2_noregions, stage2_nostage1, stage2_traj3]}]
+    foreach: [{run: [stage2, stage2_nogate, stage2_noregions, stage2_nostage1, stage2_traj3, stage2_lgate0]}]
     run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
           --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
           --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]

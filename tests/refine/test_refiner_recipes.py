@@ -38,7 +38,7 @@ def _differences(a, b, prefix=""):
 def test_each_ablation_is_stage_2_changed_in_its_lever_only():
     base = to_dict(_recipe("stage2"))
     levers = {"stage2_nogate": ["model.use_gate"], "stage2_noregions": ["model.use_regions"],
-              "stage2_traj3": ["data.episodes"]}
+              "stage2_traj3": ["data.episodes"], "stage2_lgate0": ["model.lambda_gate"]}
     for name, lever in levers.items():
         recipe = to_dict(_recipe(name))
         assert _differences(base, recipe) == sorted(lever + ["data_dir", "out"]), name
@@ -57,12 +57,12 @@ def test_the_ablation_without_stage_1_builds_the_model_stage_1_would_have_given(
 
 
 def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the_episodes():
-    for name in ("stage2_nogate", "stage2_noregions", "stage2_nostage1"):  # stage 2 records the same episodes itself
+    for name in ("stage2_nogate", "stage2_noregions", "stage2_nostage1", "stage2_lgate0"):  # stage 2 records the same episodes itself
         assert _recipe(name).data_dir == _recipe("stage1").out, name
         assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
     assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
     evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
-    assert len(evals) == 6
+    assert len(evals) == 7
     bare = evals.pop("eval_ablation_noisy_expert")
     for name, argv in evals.items():
         run = name.removeprefix("eval_ablation_")
