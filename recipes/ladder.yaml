@@ -298,7 +298,7 @@ stages:
     outputs: ["{out}/eval/{run}_discrete/results.json"]
   # Section 14, the head lever inside the budget on MuJoCo 4.1.0's DART demos: small_dart_xyz_short (re-run on
   # them) refit for section 12's {refit_steps} steps, not section 13's {refit_short_steps}: 3000 steps of the main run
-  # (about 55 min alone on a core) plus the extraction and 2000 refit steps (about 55 min) fill the 2-hour budget.
+  # plus the extraction and 2000 refit steps took 42.2 + 58.2 = 100.4 min with the other core busy (section 14).
   #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_short,refit_small_dart_xyz_short_full
   #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_short_refit_full_continuous
   - name: refit_small_dart_xyz_short_full

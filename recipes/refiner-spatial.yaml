@@ -107,8 +107,8 @@ stages:
   # stage 2 and the bare noisy expert on the same 100 held-out episodes (init states 40-49):
   # stage2_lgate0 is not one of the seed's ablations but the lever they point to: the gate kept, its L1 term off
   # (lambda_gate 0), since the trained gate stays nearly shut (benchmarks/refiner_gate.py).
-  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage1,stage2,stage2_nogate,stage2_noregions,stage2_nostage1,stage2_traj3
-  #   rynn-pipeline recipes/refiner-spatial.yaml --only eval_ablation_noisy_expert,eval_ablation_stage2,eval_ablation_stage2_nogate,eval_ablation_stage2_noregions,eval_ablation_stage2_nostage1,eval_ablation_stage2_traj3
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage1,stage2,stage2_nogate,stage2_noregions,stage2_nostage1,stage2_traj3,stage2_lgate0
+  #   rynn-pipeline recipes/refiner-spatial.yaml --only eval_ablation_noisy_expert,eval_ablation_stage2,eval_ablation_stage2_nogate,eval_ablation_stage2_noregions,eval_ablation_stage2_nostage1,eval_ablation_stage2_traj3,eval_ablation_stage2_lgate0
   - name: "stage2_{ablation}"
     foreach: [{ablation: [nogate], change: ["model.use_gate=false"]},
               {ablation: [noregions], change: ["model.use_regions=false"]},
