@@ -12,6 +12,7 @@ prediction at the recorded step (rynn.refine.base_chunks); the expert's chunk is
 from __future__ import annotations
 
 import hashlib
+import os
 import json
 import logging
 from dataclasses import dataclass, field
@@ -107,7 +108,7 @@ def record(config: RefinerDataConfig, region_queries: int, path: Path, progress:
     lengths = np.asarray([len(e["action"]) for e in episodes])
     arrays = {k: np.concatenate([e[k] for e in episodes]) for k in ("images", "depth", "seg", "state", "action")}
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npz")
+    tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")  # per process: runs sharing a data_dir may race
     np.savez_compressed(tmp, lengths=lengths, texts=np.asarray(texts), regions=np.stack([e["regions"] for e in episodes]),
                         **arrays)
     tmp.rename(path)
