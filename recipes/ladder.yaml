@@ -39,6 +39,7 @@ vars:
   head_lr_scale: 3.0             # section 13: the continuous head's rate as a multiple of train.lr
   refit_steps: 2000              # the head lever: steps of the continuous head's refit on its frozen backbone
   fg_weight: 4.0                 # VQ lever: extra loss weight of foreground (object) pixels
+  shifts: 2                      # augmentation (section 15): shifted encodings of every frame beside the recorded one
   dart_sigma: 0.2                # DART: noise on the executed motion of the recorded demos (labels stay clean)
   first_heldout: 40
   heldout_episodes: 10
@@ -310,6 +311,40 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_short_refit_full_continuous"]
     outputs: ["{out}/eval/small_dart_xyz_short_refit_full_continuous/results.json"]
+  # Section 15, augmentation that survives tokenisation (the issue's lever 3): small_dart_xyz_short_refit_full's
+  # configuration, trained on {shifts} shifted encodings of every episode's frames beside the recorded ones (one
+  # random shift of up to 4 px an episode and variant, as DrQ's random shift; rynn/data/cache.py), so an epoch is
+  # {shifts} + 1 times as long at the same steps. The refit extracts the recorded frames only, as before.
+  #   rynn-pipeline recipes/ladder.yaml --only pretokenize_shift_spatial,pretokenize_shift_spatial_dart_xyz
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_short_shift,refit_small_dart_xyz_short_shift
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_short_shift_refit_continuous,eval_small_dart_xyz_short_shift_discrete
+  - name: "pretokenize_shift_{data}"
+    foreach: [{data: [spatial, spatial_dart_xyz]}]  # the ladder's two datasets (the ladder is spatial's)
+    run: [rynn-pretokenize, --dataset, "{out}/data/{data}", --tokenizers, "{out}/tokenizers",
+          --out, "{out}/cache_shift/{data}", --shifts, "{shifts}", --seed, "0"]
+    outputs: ["{out}/cache_shift/{data}"]
+  - name: train_small_dart_xyz_short_shift
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}",
+          "name=small_dart_xyz_short_shift", "out_dir={out}", "data.datasets=[{out}/data/{suite},{out}/data/{suite}_dart_xyz]",
+          "data.tokenizers={out}/tokenizers", "data.cache_dir={out}/cache_shift", "data.shifts={shifts}",
+          "train.steps={steps_short}", "train.eval_every=250", "train.save_every=250", "model.history=1",
+          "data.wm_ratio=0.2", "model.backbone.hidden_size=128", "model.backbone.intermediate_size=344",
+          "data.group_by_kind=true", "train.head_lr_scale=1.0"]
+    outputs: ["{out}/small_dart_xyz_short_shift/checkpoints/last"]
+  - name: refit_small_dart_xyz_short_shift
+    run: [rynn-refit-head, "{out}/small_dart_xyz_short_shift/checkpoints/last", --out,
+          "{out}/small_dart_xyz_short_shift_refit", --steps, "{refit_steps}"]
+    outputs: ["{out}/small_dart_xyz_short_shift_refit/head_refit.json"]
+  - name: eval_small_dart_xyz_short_shift_refit_continuous
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_short_shift_refit", --mode, continuous, --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_short_shift_refit_continuous"]
+    outputs: ["{out}/eval/small_dart_xyz_short_shift_refit_continuous/results.json"]
+  - name: eval_small_dart_xyz_short_shift_discrete
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_short_shift/checkpoints/last", --mode, discrete, --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_short_shift_discrete"]
+    outputs: ["{out}/eval/small_dart_xyz_short_shift_discrete/results.json"]
   - name: results
     builtin: results
     args:

@@ -58,6 +58,8 @@ class HeadRefitConfig:
     eval_every: int = option(200, help="steps between held-out L1 measurements")
     save_every: int = option(200, help="steps between saves of the refit's state (an interrupt also saves it)")
     feature_batch: int = option(64, help="samples per backbone forward while extracting the prompt states")
+    shifted: bool = option(False, help="of an augmented run (data.shifts > 0), also extract the shifted variants of "
+                                       "its training frames: (shifts + 1) x the extraction time and memory")
 
     def __post_init__(self) -> None:
         for name in ("steps", "batch_size", "eval_every", "save_every", "feature_batch"):
@@ -94,10 +96,12 @@ class PromptFeatures:
         return self.hidden[idx].float(), self.mask[idx], self.actions[idx], self.action_mask[idx]
 
 
-def policy_items(dataset: Dataset) -> list[tuple[Dataset, int]]:
-    """(part, index) of every policy (VLA) item of a MixedDataset or a ConcatDataset of them."""
+def policy_items(dataset: Dataset, shifted: bool = False) -> list[tuple[Dataset, int]]:
+    """(part, index) of every policy (VLA) item of a MixedDataset or a ConcatDataset of them; of an augmented
+    dataset (rynn/data/cache.py's shifted variants) only the recorded frames unless `shifted`."""
     parts = getattr(dataset, "datasets", [dataset])
-    return [(part, int(i)) for part in parts for i in np.flatnonzero(~np.asarray(part.is_wm))]
+    keep = [~np.asarray(part.is_wm) & (shifted | (np.asarray(part.variant) == 0)) for part in parts]
+    return [(part, int(i)) for part, k in zip(parts, keep) for i in np.flatnonzero(k)]
 
 
 @torch.no_grad()
@@ -165,7 +169,7 @@ def refit_head(checkpoint: str | Path, out: str | Path, config: HeadRefitConfig 
     recipe = load_recipe(recipe_file)
     data = build_training_data(recipe.data, model.config, recipe.train.seed, Accelerator(cpu=True))
     t0 = time.perf_counter()
-    train = prompt_features(model, policy_items(data.train), data.collate, cfg.feature_batch, "train prompts",
+    train = prompt_features(model, policy_items(data.train, cfg.shifted), data.collate, cfg.feature_batch, "train prompts",
                             progress)
     held = prompt_features(model, policy_items(data.held_out), data.collate, cfg.feature_batch, "held-out prompts",
                            progress)

@@ -125,3 +125,20 @@ def test_augmented_dataset_uses_every_variant(synthetic_source, tiny_tokenizers,
     plain_cache = build_cache(synthetic_source, tiny_tokenizers, tmp_path / "p", progress=False)
     with pytest.raises(ValueError, match="needs a token cache with shifted variants"):
         MixedDataset(synthetic_source, plain_cache, builder, augment=True)
+
+
+def test_a_head_refit_extracts_the_recorded_frames_of_an_augmented_run(synthetic_source, tiny_tokenizers, tmp_path):
+    from torch.utils.data import ConcatDataset
+
+    from rynn.data.dataset import MixedDataset
+    from rynn.data.samples import SampleBuilder, SampleConfig
+    from rynn.training.head_refit import policy_items
+
+    cache = build_cache(synthetic_source, tiny_tokenizers, tmp_path / "c", progress=False, shifts=2, shift_px=3)
+    builder = SampleBuilder(tiny_tokenizers, SampleConfig(history=2, chunk=5))
+    plain = MixedDataset(synthetic_source, cache, builder, wm_ratio=0.5)
+    aug = ConcatDataset([MixedDataset(synthetic_source, cache, builder, wm_ratio=0.5, augment=True)])
+    recorded, every = policy_items(aug), policy_items(aug, shifted=True)
+    assert [i for _, i in recorded] == [i for _, i in policy_items(plain)]  # variant 0 comes first, unchanged
+    assert len(every) == 3 * len(recorded) and {int(aug.datasets[0].variant[i]) for _, i in every} == {0, 1, 2}
+    assert not any(aug.datasets[0].is_wm[i] for _, i in every)
