@@ -23,10 +23,13 @@ vars:
   stage2_long_steps: 3000
   perturbed_episodes: 1          # per task and factor: 10 episodes a factor row, 100 over the ten factors
   level: 2
-  # the best trained rynn policy as the base (docs/RESULTS.md section 11): its discrete head, 32 of these 100
-  # episodes without the refiner (runs/ladder/eval/small_dart_xyz_discrete, rynn-pipeline recipes/ladder.yaml)
-  rynn_base: runs/ladder/small_dart_xyz/checkpoints/last
-  rynn_mode: discrete
+  # the best trained rynn policy as the base (docs/RESULTS.md section 14): the continuous head of
+  # small_dart_xyz_short_refit_full, 46 of these 100 episodes without the refiner
+  # (runs/ladder/eval/small_dart_xyz_short_refit_full_continuous, rynn-pipeline recipes/ladder.yaml). Section 12's
+  # eval_rynn_refined_long ran on section 11's: vars.rynn_base=runs/ladder/small_dart_xyz/checkpoints/last
+  # vars.rynn_mode=discrete
+  rynn_base: runs/ladder/small_dart_xyz_short_refit_full
+  rynn_mode: continuous
   rynn_episodes: 10              # per task: init states 40-49, the ladder's 100 held-out episodes
   ablation_episodes: 10          # per task: the ablations' evaluations on init states 40-49, 100 episodes
   stage3_suite: object           # stage 3's held-out suite: only the adapter tunes on its trajectories
@@ -101,6 +104,20 @@ stages:
           --suite, "{suite}", --tasks, "{tasks}", --episodes, "{rynn_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/rynn_refined_onpolicy"]
     outputs: ["{out}/eval/rynn_refined_onpolicy/results.json"]
+  # The rynn base and its on-policy refiner under the perturbation suite at level {level} (the ten factors,
+  # {perturbed_episodes} episode a task and factor, init states from 40), as eval_noisy_expert_perturbed:
+  #   rynn-pipeline recipes/refiner-spatial.yaml --only eval_rynn_perturbed,eval_rynn_refined_onpolicy_perturbed
+  - name: eval_rynn_perturbed
+    run: [rynn-eval, --policy, "{rynn_base}", --mode, "{rynn_mode}", --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{perturbed_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
+          --workers, "{workers}", --perturb, all, --level, "{level}", --out, "{out}/eval/rynn_perturbed"]
+    outputs: ["{out}/eval/rynn_perturbed/results.json"]
+  - name: eval_rynn_refined_onpolicy_perturbed
+    run: [rynn-eval, --policy, "{rynn_base}", --mode, "{rynn_mode}", --refiner, "{out}/stage2_onpolicy/refiner",
+          --suite, "{suite}", --tasks, "{tasks}", --episodes, "{perturbed_episodes}", --first-init-state,
+          "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}", --perturb, all, --level, "{level}",
+          --out, "{out}/eval/rynn_refined_onpolicy_perturbed"]
+    outputs: ["{out}/eval/rynn_refined_onpolicy_perturbed/results.json"]
   # The seed's ablations (Experiments: ablations), each stage 2 changed in one thing: without the gate (gamma = 1),
   # without the region tokens (C = G), without stage 1 (the refiner from scratch), and 3 trajectories a task instead
   # of 10 (30 against 100). They share stage 1's recording (data_dir) and stage 2's steps, and are evaluated with

@@ -259,3 +259,14 @@ def test_stage_2_trains_on_a_built_in_base_s_predictions(tmp_path):
     assert cached.is_file()
     with np.load(cached) as f:  # the noop base: no motion, the gripper open, at every step
         assert f["nominal"].shape == (sum(LENGTHS), ACTION_DIM) and not f["nominal"][:, :6].any()
+
+
+def test_the_perturbed_rynn_pair_differs_in_the_refiner_only():
+    p = load_pipeline(ROOT / "recipes/refiner-spatial.yaml")
+    argv = {s.name: [p.fill(a) for a in s.run] for s in p.stages}
+    base, refined = argv["eval_rynn_perturbed"], argv["eval_rynn_refined_onpolicy_perturbed"]
+    assert base[base.index("--policy") + 1] == p.vars["rynn_base"] and "--refiner" not in base
+    assert base[base.index("--perturb"):base.index("--perturb") + 4] == ["--perturb", "all", "--level", "2"]
+    assert [a for a in refined if a not in base] == [
+        "--refiner", "runs/refiner-spatial/stage2_onpolicy/refiner", "runs/refiner-spatial/eval/rynn_refined_onpolicy_perturbed"]
+    assert [a for a in base if a not in refined] == ["runs/refiner-spatial/eval/rynn_perturbed"]
