@@ -1,11 +1,16 @@
 """How far a checkpoint's heads follow the demos, per translation axis, on recorded frames.
 
     python benchmarks/action_probe.py CHECKPOINT DATASET [--modes continuous,discrete] [--every 8]
+        [--task 8 --first-frames 4 --frame-step 1]
 
 Every 8th episode, every 4th frame, each head predicts the chunk from the demo's own frame: the std of the demo
 action and of the prediction, their correlation and the mean absolute error, per head. A head that ignores what it
 sees predicts the mean of an object-dependent axis (std near 0). Both heads read the same frames, so their rows
 compare the heads of one backbone directly.
+
+`--task T` probes only the episodes of task T (every `--every`-th of them), and `--first-frames N` only the first
+N frames of each (the start of the approach, where the action depends on where the object lies within the task's
+region), every `--frame-step`-th.
 """
 
 from __future__ import annotations
@@ -21,10 +26,28 @@ from rynn.policy import MODES, RynnPolicy
 AXES = ("x", "y", "z")
 
 
-def probe(checkpoint: str, dataset: str, modes: list[str], every: int) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """{mode: (predicted first actions (N, 7), demo actions (N, 7))} over every `every`-th episode."""
+def probe_frames(src: LeRobotSource, every: int, task: int | None = None, first_frames: int | None = None,
+                 frame_step: int = 4) -> list[int]:
+    """Global frame rows: every `every`-th episode (of `task`), every `frame_step`-th frame (of its first
+    `first_frames`)."""
+    episodes = list(range(src.num_episodes))
+    if task is not None:
+        episodes = [ep for ep in episodes if int(src.task_index[src.episode_bounds[ep][0]]) == task]
+        if not episodes:
+            raise ValueError(f"{src.root} has no episode of task {task} (its tasks: 0..{len(src.task_strings) - 1})")
+    frames: list[int] = []
+    for ep in episodes[::every]:
+        start, stop = (int(b) for b in src.episode_bounds[ep])
+        frames += range(start, stop if first_frames is None else min(stop, start + first_frames), frame_step)
+    return frames
+
+
+def probe(checkpoint: str, dataset: str, modes: list[str], every: int, task: int | None = None,
+          first_frames: int | None = None, frame_step: int = 4) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """{mode: (predicted first actions (N, 7), demo actions (N, 7))} over every `every`-th episode (of `task`),
+    every `frame_step`-th frame (of its first `first_frames`)."""
     src = LeRobotSource(dataset)
-    frames = [t for ep in range(0, src.num_episodes, every) for t in range(*src.episode_bounds[ep], 4)]
+    frames = probe_frames(src, every, task, first_frames, frame_step)
     out = {}
     for mode in modes:
         policy = RynnPolicy.from_pretrained(checkpoint, mode=mode)
@@ -44,15 +67,21 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("dataset")
     parser.add_argument("--modes", default="continuous", help=f"comma-separated heads among {MODES}")
     parser.add_argument("--every", type=int, default=8, help="probe every N-th episode")
+    parser.add_argument("--task", type=int, default=None, help="only the episodes of this task index")
+    parser.add_argument("--first-frames", type=int, default=None, help="only the first N frames of each episode")
+    parser.add_argument("--frame-step", type=int, default=4, help="probe every N-th frame")
     args = parser.parse_args(argv)
     modes = args.modes.split(",")
     bad = sorted(set(modes) - set(MODES))
-    if bad or args.every < 1:
-        parser.error(f"--modes must name heads among {MODES} (got {bad}) and --every must be >= 1 (got {args.every})")
+    if bad or args.every < 1 or args.frame_step < 1 or (args.first_frames or 1) < 1:
+        parser.error(f"--modes must name heads among {MODES} (got {bad}); --every, --frame-step and --first-frames "
+                     f"must be >= 1 (got {args.every}, {args.frame_step}, {args.first_frames})")
     torch.set_num_threads(1)
-    rows = probe(args.checkpoint, args.dataset, modes, args.every)
+    rows = probe(args.checkpoint, args.dataset, modes, args.every, args.task, args.first_frames, args.frame_step)
     n = len(next(iter(rows.values()))[0])
-    print(f"{args.checkpoint} on {n} frames of {args.dataset}")
+    which = "" if args.task is None else f" (task {args.task}" + (
+        f", first {args.first_frames} frames)" if args.first_frames else ")")
+    print(f"{args.checkpoint} on {n} frames of {args.dataset}{which}")
     print("| head | axis | demo std | prediction std | correlation | mean abs error |\n|---|---|---:|---:|---:|---:|")
     for mode, (pred, true) in rows.items():
         for d, name in enumerate(AXES):

@@ -1,0 +1,26 @@
+"""benchmarks/action_probe.py's frame selection: every N-th episode, of one task, the first frames of each."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+from fixtures.rynn_data import synthetic_dataset, synthetic_source  # noqa: F401 - fixtures
+
+SPEC = importlib.util.spec_from_file_location("action_probe", Path(__file__).parents[2] / "benchmarks" / "action_probe.py")
+action_probe = importlib.util.module_from_spec(SPEC)
+SPEC.loader.exec_module(action_probe)
+
+
+def test_frames_of_every_episode_one_task_and_the_first_frames(synthetic_source):  # noqa: F811
+    src = synthetic_source  # 4 episodes of 12 frames, one task each (0..3)
+    bounds = [tuple(int(b) for b in src.episode_bounds[ep]) for ep in range(src.num_episodes)]
+    assert action_probe.probe_frames(src, every=2) == [*range(bounds[0][0], bounds[0][1], 4),
+                                                       *range(bounds[2][0], bounds[2][1], 4)]
+    task = int(src.task_index[bounds[3][0]])
+    assert action_probe.probe_frames(src, every=1, task=task, first_frames=3, frame_step=1) == [
+        bounds[3][0], bounds[3][0] + 1, bounds[3][0] + 2]
+    with pytest.raises(ValueError, match="no episode of task 9"):
+        action_probe.probe_frames(src, every=1, task=9)
