@@ -30,6 +30,7 @@ vars:
   # vars.rynn_mode=discrete
   rynn_base: runs/ladder/small_dart_xyz_short_refit_full
   rynn_mode: continuous
+  dagger_episodes: 20            # stage2_dagger: init states 0..19 of every task, driven by the rynn base
   rynn_episodes: 10              # per task: init states 40-49, the ladder's 100 held-out episodes
   ablation_episodes: 10          # per task: the ablations' evaluations on init states 40-49, 100 episodes
   stage3_suite: object           # stage 3's held-out suite: only the adapter tunes on its trajectories
@@ -104,6 +105,23 @@ stages:
           --suite, "{suite}", --tasks, "{tasks}", --episodes, "{rynn_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/rynn_refined_onpolicy"]
     outputs: ["{out}/eval/rynn_refined_onpolicy/results.json"]
+  # DAgger's data for stage 2 (the next source after stage2_onpolicy, whose nominal chunks are the base's actions on
+  # the expert's states): the rynn base drives the recording ({dagger_episodes} init states a task from 0), the
+  # expert's shadow action labels each step (data.driver, rynn/refine/data.py), and half of the nominal chunks are
+  # the base's own actions on those states, the other half synthetic errors on the labels:
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dagger,eval_rynn_refined_dagger
+  - name: stage2_dagger
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dagger", "init_from={out}/stage1/refiner",
+          "data.suite={suite}", "data.episodes={dagger_episodes}", "train.steps={stage2_long_steps}",
+          "data.driver={rynn_base}", "data.driver_options.mode={rynn_mode}",
+          "data.base_policy={rynn_base}", "data.base_options.mode={rynn_mode}", "data.base_fraction=0.5"]
+    outputs: ["{out}/stage2_dagger/refiner"]
+  - name: eval_rynn_refined_dagger
+    run: [rynn-eval, --policy, "{rynn_base}", --mode, "{rynn_mode}", --refiner, "{out}/stage2_dagger/refiner",
+          --suite, "{suite}", --tasks, "{tasks}", --episodes, "{rynn_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/rynn_refined_dagger"]
+    outputs: ["{out}/eval/rynn_refined_dagger/results.json"]
   # The rynn base and its on-policy refiner under the perturbation suite at level {level} (the ten factors,
   # {perturbed_episodes} episode a task and factor, init states from 40), as eval_noisy_expert_perturbed:
   #   rynn-pipeline recipes/refiner-spatial.yaml --only eval_rynn_perturbed,eval_rynn_refined_onpolicy_perturbed

@@ -7,6 +7,12 @@ goal predicates' arguments in goal order (rynn.sim.spec.TaskSpec.goal): the stag
 Stages 2-3 draw each nominal chunk from one of two sources: synthetic errors on the expert's chunk
 (rynn.refine.errors), or, with `data.base_policy` set, with probability `data.base_fraction`, a base policy's own
 prediction at the recorded step (rynn.refine.base_chunks); the expert's chunk is the label either way.
+
+With `data.driver` set (a rynn-eval `--policy` spec), that policy acts during the recording and the expert only
+shadows it: at every step the expert says what it would do from the state the driver reached (as
+benchmarks/shadow_expert.py asks it), and that is the step's label (DAgger's data). The recorded states are then
+the driver's own, with its own errors, where expert-driven recordings hold only the expert's states; with the same
+policy as `data.base_policy`, the base's nominal chunks are its own actions on its own states.
 """
 
 from __future__ import annotations
@@ -15,20 +21,23 @@ import hashlib
 import os
 import json
 import logging
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from tqdm.auto import tqdm
 
 from rynn.config import ConfigError, to_dict
-from rynn.constants import VIEWS
+from rynn.constants import TASK, VIEWS
 from rynn.refine.config import RefinerConfig
 from rynn.refine.errors import ActionErrorConfig, ActionErrors, perturb_window
 
 log = logging.getLogger(__name__)
 NO_REGION = -1  # region-id padding: a query with no named entity behind it gets no region loss
 NOT_RECORDED = ("errors", "base_policy", "base_options", "base_fraction")  # data keys outside RefinerDataConfig.key
+DRIVER_KEYS = ("driver", "driver_options")  # in the key only when a driver is set (older recordings keep theirs)
 
 
 @dataclass
@@ -47,6 +56,8 @@ class RefinerDataConfig:
     base_policy: str | None = None  # None: every nominal chunk is synthetic
     base_options: dict = field(default_factory=dict)  # the loader's options: mode, device, PolicyConfig fields
     base_fraction: float = 0.5  # with base_policy: the share of nominal chunks that are the base's predictions
+    driver: str | None = None  # a rynn-eval --policy spec that acts while the expert labels (DAgger); None: expert
+    driver_options: dict = field(default_factory=dict)  # the driver's loader options (mode, PolicyConfig fields)
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
@@ -60,26 +71,41 @@ class RefinerDataConfig:
 
     def key(self) -> str:
         """A short hash of everything that changes the recorded episodes (the nominal sources do not)."""
-        data = {k: v for k, v in to_dict(self).items() if k not in NOT_RECORDED}
+        data = {k: v for k, v in to_dict(self).items()
+                if k not in NOT_RECORDED and (self.driver is not None or k not in DRIVER_KEYS)}
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:12]
 
 
-def _record_episode(env, init_state: int, max_steps: int | None, region_queries: int) -> dict[str, np.ndarray]:
+def _record_episode(env, init_state: int, max_steps: int | None, region_queries: int,
+                    driver: Any = None) -> dict[str, np.ndarray]:
+    """One episode: the expert acts, or `driver` (a rynn-eval Policy) acts and the expert's shadow action is the
+    label."""
     from rynn.sim.experts import make_expert
 
     expert, inner = make_expert(env), env.unwrapped
     obs, _ = env.reset(seed=init_state, options={"init_state": init_state})
     expert.reset()
+    if driver is not None:
+        seeder = getattr(driver, "seed", None)  # the Policy contract's optional seed(seed)
+        if callable(seeder):
+            seeder(init_state)
+        driver.reset()
     steps: dict[str, list] = {k: [] for k in ("images", "depth", "seg", "state", "action")}
     done = False
     while not done and (max_steps is None or len(steps["action"]) < max_steps):
         action = expert.select_action(obs)
+        executed = action
+        if driver is not None:
+            executed = np.asarray(driver.select_action({**obs, TASK: inner.instruction}), dtype=np.float32)
+            if executed.shape != action.shape or not np.all(np.isfinite(executed)):
+                raise ValueError(f"driver action {executed.tolist()} at step {len(steps['action'])} of init state "
+                                 f"{init_state}: expected {action.shape[0]} finite values")
         steps["images"].append(np.stack([obs[v] for v in VIEWS]))  # (V, S, S, 3)
         steps["depth"].append(np.stack([obs[f"{v}_depth"] for v in VIEWS]).astype(np.float16))
         steps["seg"].append(np.stack([obs[f"{v}_segmentation"] for v in VIEWS]).astype(np.uint8))
         steps["state"].append(obs["state"][:8])
         steps["action"].append(action)
-        obs, _, terminated, truncated, _ = env.step(action)
+        obs, _, terminated, truncated, _ = env.step(executed)
         done = terminated or truncated
     named = list(dict.fromkeys(a for p in inner.task_spec.goal for a in p.args))[:region_queries]
     regions = [inner.entity_names.index(n) + 1 for n in named] + [NO_REGION] * (region_queries - len(named))
@@ -88,20 +114,35 @@ def _record_episode(env, init_state: int, max_steps: int | None, region_queries:
     return out
 
 
-def record(config: RefinerDataConfig, region_queries: int, path: Path, progress: bool = True) -> Path:
-    """Record the expert episodes of `config` to `path` (.npz), unless it is already there."""
+def record(config: RefinerDataConfig, region_queries: int, path: Path, progress: bool = True,
+           resolve: Callable[[str, Mapping[str, Any]], Callable[[Any], Any]] | None = None) -> Path:
+    """Record the episodes of `config` to `path` (.npz), unless it is already there. `resolve(spec, options)` gives
+    `config.driver`'s policy factory (rynn.eval.policies.resolve_policy, passed in by the entry point)."""
     if path.is_file():
         return path
     from rynn.sim import load_suite, make_env
 
+    factory = None
+    if config.driver is not None:
+        if resolve is None:
+            raise ConfigError(f"data.driver={config.driver!r} needs a policy resolver: run `python -m "
+                              "rynn.refine.train`, or pass resolve=rynn.eval.policies.resolve_policy")
+        factory = resolve(config.driver, dict(config.driver_options))
+        trained = getattr(factory, "image_size", None)
+        if trained is not None and trained != config.image_size:
+            raise ConfigError(f"data.driver {config.driver!r} was trained on {trained} px renders, but "
+                              f"data.image_size is {config.image_size}")
     suite = load_suite(config.suite)
     tasks = config.tasks if config.tasks is not None else tuple(range(len(suite.tasks)))
     episodes, texts = [], []
-    with tqdm(total=len(tasks) * config.episodes, desc=f"recording {config.suite}", disable=not progress) as bar:
+    who = "" if config.driver is None else f" (driver {config.driver})"
+    with tqdm(total=len(tasks) * config.episodes, desc=f"recording {config.suite}{who}", disable=not progress) as bar:
         for task in tasks:
             env = make_env(config.suite, task, image_size=config.image_size, depth=True, segmentation=True)
+            driver = None if factory is None else factory(env)
             for i in range(config.episodes):
-                episodes.append(_record_episode(env, config.first_init_state + i, config.max_steps, region_queries))
+                episodes.append(_record_episode(env, config.first_init_state + i, config.max_steps, region_queries,
+                                                driver))
                 texts.append(suite.tasks[task].instruction)
                 bar.update(1)
             env.close()

@@ -151,8 +151,8 @@ def stage_loss(model: Refiner, data: RefinerData, stage: int, rng: np.random.Gen
 
 
 def train(recipe: RefinerRecipe, progress: bool = True, resolve_base: Resolver | None = None) -> Path:
-    """Run the recipe's stage; return the refiner folder it wrote. `resolve_base` resolves `data.base_policy`
-    (rynn.eval.policies.resolve_policy, which `python -m rynn.refine.train` passes)."""
+    """Run the recipe's stage; return the refiner folder it wrote. `resolve_base` resolves `data.base_policy` and
+    `data.driver` (rynn.eval.policies.resolve_policy, which `python -m rynn.refine.train` passes)."""
     from accelerate import Accelerator
     from accelerate.utils import set_seed
 
@@ -166,7 +166,7 @@ def train(recipe: RefinerRecipe, progress: bool = True, resolve_base: Resolver |
                           f"({c.image_size}): the depth and region targets are at that size")
     path = Path(recipe.data_dir or out) / f"data-{recipe.data.suite}-{recipe.data.key()}-q{c.region_queries}.npz"
     with acc.main_process_first():
-        record(recipe.data, c.region_queries, path, progress and acc.is_main_process)
+        record(recipe.data, c.region_queries, path, progress and acc.is_main_process, resolve=resolve_base)
     base = None
     if recipe.stage != 1 and recipe.data.base_policy:  # stage 1 trains on geometry alone
         if resolve_base is None:

@@ -270,3 +270,22 @@ def test_the_perturbed_rynn_pair_differs_in_the_refiner_only():
     assert [a for a in refined if a not in base] == [
         "--refiner", "runs/refiner-spatial/stage2_onpolicy/refiner", "runs/refiner-spatial/eval/rynn_refined_onpolicy_perturbed"]
     assert [a for a in base if a not in refined] == ["runs/refiner-spatial/eval/rynn_perturbed"]
+
+
+def test_the_dagger_stage_is_the_onpolicy_stage_driven_by_its_base():
+    p = load_pipeline(ROOT / "recipes/refiner-spatial.yaml")
+
+    def recipe(name):
+        argv = [p.fill(a) for a in next(s for s in p.stages if s.name == name).run]
+        i = argv.index("rynn.refine.train")
+        return load_recipe(ROOT / argv[i + 1], argv[i + 2:])
+
+    dagger, onpolicy = recipe("stage2_dagger"), recipe("stage2_onpolicy")
+    assert dagger.data.driver == dagger.data.base_policy == p.vars["rynn_base"] and onpolicy.data.driver is None
+    assert dagger.data.driver_options == dagger.data.base_options == {"mode": p.vars["rynn_mode"]}
+    assert dagger.data.episodes == p.vars["dagger_episodes"] and dagger.data.key() != onpolicy.data.key()
+    assert (dagger.init_from, dagger.train, dagger.data.base_fraction) == (
+        onpolicy.init_from, onpolicy.train, onpolicy.data.base_fraction)
+    evals = {s.name: [p.fill(a) for a in s.run] for s in p.stages}
+    on, dg = evals["eval_rynn_refined_onpolicy"], evals["eval_rynn_refined_dagger"]
+    assert [a for a in dg if a not in on] == [f"{dagger.out}/refiner", "runs/refiner-spatial/eval/rynn_refined_dagger"]

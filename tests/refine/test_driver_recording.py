@@ -1,0 +1,40 @@
+"""DAgger recordings (rynn.refine.data.record with data.driver): the driver acts, the expert's shadow action labels
+each step, and the recording's key changes only when a driver is set."""
+
+import numpy as np
+import pytest
+
+from rynn.config import ConfigError
+from rynn.eval.policies import resolve_policy
+from rynn.refine.data import RefinerDataConfig, record
+
+STEPS = 10
+
+
+def _record(tmp_path, name, region_queries, **driver):
+    config = RefinerDataConfig(tasks=(0,), episodes=1, max_steps=STEPS, image_size=32, **driver)
+    with np.load(record(config, region_queries, tmp_path / f"{name}.npz", progress=False,
+                        resolve=resolve_policy)) as f:
+        return {k: f[k] for k in f.files}
+
+
+def test_an_expert_driver_records_the_expert_s_episode_and_a_still_one_keeps_its_states(tmp_path, tiny_config):
+    q = tiny_config.region_queries
+    expert = _record(tmp_path, "expert", q)
+    shadowed = _record(tmp_path, "shadowed", q, driver="expert")  # a second expert drives: the same episode
+    for k in ("images", "state", "action", "lengths"):
+        assert np.array_equal(expert[k], shadowed[k]), k
+    still = _record(tmp_path, "still", q, driver="noop")  # the driver never moves; the labels still approach
+    assert np.array_equal(still["action"][0], expert["action"][0])  # the same first state, the same label
+    assert np.abs(np.diff(still["state"][:, :3], axis=0)).max() < 0.01  # the gripper stays where it started
+    assert np.abs(np.diff(expert["state"][:, :3], axis=0)).max() > 0.01
+    assert np.abs(still["action"][:, :3]).max() > 0.2  # the expert keeps saying where to go
+
+
+def test_the_key_names_a_driver_only_when_one_is_set(tmp_path):
+    plain = RefinerDataConfig()
+    assert plain.key() == RefinerDataConfig(driver_options={"mode": "discrete"}).key()  # no driver: as before
+    assert RefinerDataConfig(driver="noop").key() not in (plain.key(), RefinerDataConfig(driver="random").key())
+    with pytest.raises(ConfigError, match="data.driver='noop' needs a policy resolver"):
+        record(RefinerDataConfig(tasks=(0,), episodes=1, max_steps=2, image_size=32, driver="noop"), 2,
+               tmp_path / "d.npz", progress=False)
