@@ -136,7 +136,8 @@ def record(config: RefinerDataConfig, region_queries: int, path: Path, progress:
     tasks = config.tasks if config.tasks is not None else tuple(range(len(suite.tasks)))
     episodes, texts = [], []
     who = "" if config.driver is None else f" (driver {config.driver})"
-    with tqdm(total=len(tasks) * config.episodes, desc=f"recording {config.suite}{who}", disable=not progress) as bar:
+    with tqdm(total=len(tasks) * config.episodes, desc=f"recording {config.suite}{who}",
+              disable=not progress) as bar:
         for task in tasks:
             env = make_env(config.suite, task, image_size=config.image_size, depth=True, segmentation=True)
             driver = None if factory is None else factory(env)

@@ -169,8 +169,8 @@ def refit_head(checkpoint: str | Path, out: str | Path, config: HeadRefitConfig 
     recipe = load_recipe(recipe_file)
     data = build_training_data(recipe.data, model.config, recipe.train.seed, Accelerator(cpu=True))
     t0 = time.perf_counter()
-    train = prompt_features(model, policy_items(data.train, cfg.shifted), data.collate, cfg.feature_batch, "train prompts",
-                            progress)
+    train = prompt_features(model, policy_items(data.train, cfg.shifted), data.collate, cfg.feature_batch,
+                            "train prompts", progress)
     held = prompt_features(model, policy_items(data.held_out), data.collate, cfg.feature_batch, "held-out prompts",
                            progress)
     extract_s = time.perf_counter() - t0

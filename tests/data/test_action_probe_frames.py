@@ -9,7 +9,8 @@ import pytest
 
 from fixtures.rynn_data import synthetic_dataset, synthetic_source  # noqa: F401 - fixtures
 
-SPEC = importlib.util.spec_from_file_location("action_probe", Path(__file__).parents[2] / "benchmarks" / "action_probe.py")
+SPEC = importlib.util.spec_from_file_location("action_probe",
+                                              Path(__file__).parents[2] / "benchmarks" / "action_probe.py")
 action_probe = importlib.util.module_from_spec(SPEC)
 SPEC.loader.exec_module(action_probe)
 

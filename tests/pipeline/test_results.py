@@ -183,8 +183,9 @@ def test_ladder_rungs_differ_in_their_lever():
         "data.cache_dir=runs/ladder/cache", "data.cache_dir=runs/ladder/cache_shift", "data.shifts=2",
         "name=small_dart_xyz_short", "name=small_dart_xyz_short_shift"]
     shift = next(s for s in p.stages if s.name == "refit_small_dart_xyz_short_shift")  # short_full's refit steps
-    assert [p.fill(a) for a in shift.run] == ["rynn-refit-head", "runs/ladder/small_dart_xyz_short_shift/checkpoints/last",
-                                              "--out", "runs/ladder/small_dart_xyz_short_shift_refit", "--steps", "2000"]
+    assert [p.fill(a) for a in shift.run] == [
+        "rynn-refit-head", "runs/ladder/small_dart_xyz_short_shift/checkpoints/last",
+        "--out", "runs/ladder/small_dart_xyz_short_shift_refit", "--steps", "2000"]
     assert p.stages[-1].builtin == "results"
 
 

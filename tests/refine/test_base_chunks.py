@@ -267,8 +267,8 @@ def test_the_perturbed_rynn_pair_differs_in_the_refiner_only():
     base, refined = argv["eval_rynn_perturbed"], argv["eval_rynn_refined_onpolicy_perturbed"]
     assert base[base.index("--policy") + 1] == p.vars["rynn_base"] and "--refiner" not in base
     assert base[base.index("--perturb"):base.index("--perturb") + 4] == ["--perturb", "all", "--level", "2"]
-    assert [a for a in refined if a not in base] == [
-        "--refiner", "runs/refiner-spatial/stage2_onpolicy/refiner", "runs/refiner-spatial/eval/rynn_refined_onpolicy_perturbed"]
+    assert [a for a in refined if a not in base] == ["--refiner", "runs/refiner-spatial/stage2_onpolicy/refiner",
+                                                     "runs/refiner-spatial/eval/rynn_refined_onpolicy_perturbed"]
     assert [a for a in base if a not in refined] == ["runs/refiner-spatial/eval/rynn_perturbed"]
 
 
