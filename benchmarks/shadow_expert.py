@@ -1,7 +1,7 @@
 """Where a policy's own rollouts leave the expert: a shadow expert asked at every step of the policy's episode.
 
     MUJOCO_GL=egl python benchmarks/shadow_expert.py CHECKPOINT [--tasks 0,1,...] [--inits 40-44] \
-        [--policy-option n_action_steps=1] [--json out.json]
+        [--policy-option n_action_steps=1] [--refiner REFINER_FOLDER] [--trace 40] [--json out.json]
 
 The action probe (benchmarks/action_probe.py) scores a checkpoint on the demos' own frames; this scores it on the
 frames its own actions lead to. At every step of a closed-loop episode the scripted expert, which acts from the
@@ -14,6 +14,10 @@ simulator state, says what it would do from there; nothing of its action is exec
 - success.
 
 The first object is the first argument of the task's first goal predicate (the block a pick-and-place moves).
+
+`--refiner FOLDER` puts a GeoRefiner downstream of the checkpoint (as `rynn-eval --refiner`); `--trace N` prints the
+first N steps of each episode: the eef position, the x, y, z and gripper of the policy's action, of the base's
+nominal one (with a refiner) and of the shadow expert's.
 """
 
 from __future__ import annotations
@@ -38,8 +42,13 @@ def parse_range(text: str) -> list[int]:
     return [int(v) for v in text.split(",")]
 
 
-def shadow_episode(env, policy, init_state: int) -> dict:
-    """One closed-loop episode of `policy` with a shadow expert; the per-episode measures above."""
+def _rounded(values, digits: int) -> list[float]:
+    return [round(float(v), digits) for v in values]
+
+
+def shadow_episode(env, policy, init_state: int, trace: int = 0) -> dict:
+    """One closed-loop episode of `policy` with a shadow expert; the per-episode measures above. `trace`: print the
+    first `trace` steps."""
     from rynn.constants import GRIPPER
     from rynn.sim.experts import make_expert
 
@@ -55,6 +64,12 @@ def shadow_episode(env, policy, init_state: int) -> dict:
         shadow = expert.select_action()
         action = np.asarray(policy.select_action({**obs, "task": u.instruction}), dtype=np.float32)
         eef, target = world.eef_pos, world.pos(obj)
+        if steps <= trace:
+            shown = [0, 1, 2, GRIPPER]
+            window = getattr(policy, "_window", None)  # a RefinedPolicy's nominal actions, the newest last
+            nominal = f" nominal {_rounded(window[-1][shown], 2)}" if window else ""
+            print(f"step {steps}: eef {_rounded(eef, 3)} policy {_rounded(action[shown], 2)}{nominal} "
+                  f"expert {_rounded(shadow[shown], 2)}", flush=True)
         distance_cm = 100.0 * float(np.linalg.norm(eef[:2] - target[:2]))
         if steps <= APPROACH_STEPS:
             errors.append(np.abs(action[:3] - shadow[:3]))
@@ -80,6 +95,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--mode", default="continuous")
     parser.add_argument("--policy-option", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--json", default=None, help="write every episode's measures here")
+    parser.add_argument("--refiner", default=None, help="a GeoRefiner folder downstream of the checkpoint")
+    parser.add_argument("--trace", type=int, default=0, help="print the first N steps of every episode")
     args = parser.parse_args(argv)
     os.environ.setdefault("MUJOCO_GL", "egl")
     import torch
@@ -93,18 +110,25 @@ def main(argv: list[str] | None = None) -> None:
     factory = checkpoint_loader(Path(args.checkpoint), options)
     if factory is None:
         sys.exit(f"{args.checkpoint} is not a rynn checkpoint folder")
+    if args.refiner:
+        from rynn.refine.policy import refined_factory
+
+        image_size, factory = factory.image_size, refined_factory(factory, args.refiner)
+    else:
+        image_size = factory.image_size
     policy, rows = None, []
     for task in parse_range(args.tasks):
-        env = make_env(args.suite, task, image_size=factory.image_size)
+        env = make_env(args.suite, task, image_size=image_size)
         policy = policy or factory(env)
         for init in parse_range(args.inits):
-            row = {"task": task, **shadow_episode(env, policy, init)}
+            row = {"task": task, **shadow_episode(env, policy, init, args.trace)}
             rows.append(row)
             print(json.dumps(row), flush=True)
         env.close()
     offsets = np.array([r["grasp_offset_cm"] for r in rows])
     errors = np.array([r["approach_error"] for r in rows if r["approach_error"] is not None])
-    print(f"\n{args.checkpoint} ({args.mode}, {' '.join(args.policy_option) or 'whole chunk'}), "
+    refined = f" + refiner {args.refiner}" if args.refiner else ""
+    print(f"\n{args.checkpoint}{refined} ({args.mode}, {' '.join(args.policy_option) or 'whole chunk'}), "
           f"{args.suite} tasks {args.tasks}, init states {args.inits}: {len(rows)} episodes")
     print("| success | closed at all | grasp offset, median cm | offset < 1.5 cm | approach error x | y | z |")
     print("|---:|---:|---:|---:|---:|---:|---:|")

@@ -32,3 +32,12 @@ def test_the_expert_as_its_own_policy_and_a_bad_policy():
     bad = shadow_expert.shadow_episode(env, Sideways(), 0)
     assert not bad["success"] and not bad["closed"] and max(bad["approach_error"]) > 0.5
     env.close()
+
+
+def test_the_trace_prints_the_first_steps(capsys):
+    env = rs.make_env("spatial", 0, image_size=32, render=False)
+    shadow_expert.shadow_episode(env, Sideways(), 0, trace=3)
+    lines = [line for line in capsys.readouterr().out.splitlines() if line.startswith("step ")]
+    assert len(lines) == 3 and lines[0].startswith("step 1: eef ") and "policy [1.0, 0.0, 0.0, -1.0]" in lines[0]
+    assert "nominal" not in lines[0] and " expert [" in lines[0]
+    env.close()
