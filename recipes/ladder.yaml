@@ -315,9 +315,12 @@ stages:
   # configuration, trained on {shifts} shifted encodings of every episode's frames beside the recorded ones (one
   # random shift of up to 4 px an episode and variant, as DrQ's random shift; rynn/data/cache.py), so an epoch is
   # {shifts} + 1 times as long at the same steps. The refit extracts the recorded frames only, as before.
+  # As run for section 15 (the caches 7.1 + 13.7 min, the main run 58.3 min on one thread, the refit on two):
   #   rynn-pipeline recipes/ladder.yaml --only pretokenize_shift_spatial,pretokenize_shift_spatial_dart_xyz
-  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_short_shift,refit_small_dart_xyz_short_shift
-  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_short_shift_refit_continuous,eval_small_dart_xyz_short_shift_discrete
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_short_shift
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only refit_small_dart_xyz_short_shift
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_short_shift_refit_continuous
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_short_shift_discrete vars.workers=1
   - name: "pretokenize_shift_{data}"
     foreach: [{data: [spatial, spatial_dart_xyz]}]  # the ladder's two datasets (the ladder is spatial's)
     run: [rynn-pretokenize, --dataset, "{out}/data/{data}", --tokenizers, "{out}/tokenizers",
