@@ -66,8 +66,8 @@ def shadow_episode(env, policy, init_state: int, trace: int = 0) -> dict:
         eef, target = world.eef_pos, world.pos(obj)
         if steps <= trace:
             shown = [0, 1, 2, GRIPPER]
-            window = getattr(policy, "_window", None)  # a RefinedPolicy's nominal actions, the newest last
-            nominal = f" nominal {_rounded(window[-1][shown], 2)}" if window else ""
+            last = getattr(policy, "last_nominal", None)  # a RefinedPolicy's base action at this step
+            nominal = f" nominal {_rounded(last[shown], 2)}" if last is not None else ""
             print(f"step {steps}: eef {_rounded(eef, 3)} policy {_rounded(action[shown], 2)}{nominal} "
                   f"expert {_rounded(shadow[shown], 2)}", flush=True)
         distance_cm = 100.0 * float(np.linalg.norm(eef[:2] - target[:2]))

@@ -43,6 +43,13 @@ SIM_ONLY_BASES = ("expert", "noisy-expert")  # built-ins that read the simulator
 PARTIAL_EVERY_S = 60.0
 
 
+def seed_policy(policy: Any, seed: int) -> None:
+    """Seed `policy` through the Policy contract's optional seed(seed), when it has one."""
+    seeder = getattr(policy, "seed", None)
+    if callable(seeder):
+        seeder(seed)
+
+
 def cache_key(data_path: str | Path, spec: str, options: Mapping[str, Any] | None, anchor: str,
               chunk_size: int) -> dict[str, Any]:
     """What the predictions depend on (stored in the cache and hashed into its name)."""
@@ -144,9 +151,7 @@ def base_predictions(data_path: str | Path, spec: str, options: Mapping[str, Any
     try:
         with tqdm(total=len(lengths), initial=done, desc=f"base {spec}", disable=not progress) as bar:
             for e in range(done, len(lengths)):
-                seeder = getattr(base, "seed", None)  # the Policy contract's optional seed(seed)
-                if callable(seeder):
-                    seeder(e)
+                seed_policy(base, e)
                 base.reset()
                 for step in range(starts[e], starts[e] + lengths[e]):
                     obs = {v: images[step, i] for i, v in enumerate(VIEWS)}

@@ -31,6 +31,7 @@ from tqdm.auto import tqdm
 
 from rynn.config import ConfigError, to_dict
 from rynn.constants import TASK, VIEWS
+from rynn.refine.base_chunks import seed_policy
 from rynn.refine.config import RefinerConfig
 from rynn.refine.errors import ActionErrorConfig, ActionErrors, perturb_window
 
@@ -86,9 +87,7 @@ def _record_episode(env, init_state: int, max_steps: int | None, region_queries:
     obs, _ = env.reset(seed=init_state, options={"init_state": init_state})
     expert.reset()
     if driver is not None:
-        seeder = getattr(driver, "seed", None)  # the Policy contract's optional seed(seed)
-        if callable(seeder):
-            seeder(init_state)
+        seed_policy(driver, init_state)
         driver.reset()
     steps: dict[str, list] = {k: [] for k in ("images", "depth", "seg", "state", "action")}
     done = False

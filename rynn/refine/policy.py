@@ -29,6 +29,7 @@ import torch
 
 from rynn.constants import TASK
 from rynn.refine.adapter import view_adapter
+from rynn.refine.base_chunks import seed_policy
 from rynn.refine.encoder import encode_text
 from rynn.refine.model import Refiner, load_refiner
 
@@ -55,9 +56,12 @@ class RefinedPolicy:
 
     def seed(self, seed: int) -> None:
         """Seed the base, when it is seeded."""
-        seeder = getattr(self.base, "seed", None)
-        if callable(seeder):
-            seeder(seed)
+        seed_policy(self.base, seed)
+
+    @property
+    def last_nominal(self) -> np.ndarray | None:
+        """The base's newest nominal action in the window (chunk_anchor 'end'); None before the first step."""
+        return self._window[-1] if getattr(self, "_window", None) else None
 
     def reset(self) -> None:
         """Reset the base and forget the queue, the window and the episode's latencies."""

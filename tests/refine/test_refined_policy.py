@@ -60,3 +60,6 @@ def test_an_untrained_refined_policy_acts_like_its_base():
     refined = RefinedPolicy(BuiltinPolicyFactory("noisy-expert")(env), refiner)
     a, b = _actions(base, env, 8, seed=5), _actions(refined, env, 8, seed=5)
     assert np.abs(a - b).max() < 1e-3 and refined.num_chunks_predicted == 8
+    assert np.abs(refined.last_nominal - b[-1]).max() < 1e-3  # the base's action at the last step
+    refined.reset()
+    assert refined.last_nominal is None
