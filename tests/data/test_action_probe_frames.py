@@ -2,17 +2,12 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
+from fixtures.benchmark_scripts import load_benchmark
 from fixtures.rynn_data import synthetic_dataset, synthetic_source  # noqa: F401 - fixtures
 
-SPEC = importlib.util.spec_from_file_location("action_probe",
-                                              Path(__file__).parents[2] / "benchmarks" / "action_probe.py")
-action_probe = importlib.util.module_from_spec(SPEC)
-SPEC.loader.exec_module(action_probe)
+action_probe = load_benchmark("action_probe")
 
 
 def test_frames_of_every_episode_one_task_and_the_first_frames(synthetic_source):  # noqa: F811

@@ -1,18 +1,15 @@
 """benchmarks/refiner_gate.py: at init the gate is sigmoid(gate_init_bias) and the residual zero, so the measure
 reads exactly that; without the gate it reads 1."""
 
-import importlib.util
 import math
-from pathlib import Path
 
 import pytest
 
+from fixtures.benchmark_scripts import load_benchmark
 from rynn.refine.data import RefinerDataConfig, record
 from rynn.refine.model import Refiner, save_refiner
 
-SPEC = importlib.util.spec_from_file_location("refiner_gate", Path(__file__).parents[2] / "benchmarks" / "refiner_gate.py")
-refiner_gate = importlib.util.module_from_spec(SPEC)
-SPEC.loader.exec_module(refiner_gate)
+refiner_gate = load_benchmark("refiner_gate")
 
 
 def test_the_gate_measure_reads_a_fresh_refiner_s_known_gate_and_zero_residual(tmp_path, tiny_config):

@@ -3,17 +3,13 @@ policy that only moves sideways shows a large approach error and never closes.""
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 
 import rynn.sim as rs
+from fixtures.benchmark_scripts import load_benchmark
 from rynn.sim.experts import make_expert
 
-SPEC = importlib.util.spec_from_file_location("shadow_expert", Path(__file__).parents[2] / "benchmarks" / "shadow_expert.py")
-shadow_expert = importlib.util.module_from_spec(SPEC)
-SPEC.loader.exec_module(shadow_expert)
+shadow_expert = load_benchmark("shadow_expert")
 
 
 class Sideways:
