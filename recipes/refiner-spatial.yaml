@@ -193,3 +193,37 @@ stages:
           --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
           --workers, "{workers}", --image-size, "64", --out, "{out}/eval/transfer_{run}"]
     outputs: ["{out}/eval/transfer_{run}/results.json"]
+  # DAgger on the noisy-expert base (section 8's lever for its compounding error): stage 2 unchanged (its 100
+  # trajectories, init states 0-9, its steps) except that the noisy expert drives the recording and the expert,
+  # shadowing it, labels every step. The nominal chunks stay synthetic (a sim-only base has no predictions on
+  # recorded steps), so the refiner is trained on the states its base visits. The same without the gate shares
+  # that recording. Both are evaluated on the ablations' 100 held-out episodes, beside eval_ablation_noisy_expert:
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dagger_noisy,eval_ablation_stage2_dagger_noisy
+  - name: stage2_dagger_noisy
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dagger_noisy", "init_from={out}/stage1/refiner",
+          "data.suite={suite}", "data.episodes={train_episodes}", "train.steps={stage2_steps}",
+          "data.driver=noisy-expert"]
+    outputs: ["{out}/stage2_dagger_noisy/refiner"]
+  - name: stage2_dagger_noisy_nogate
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dagger_noisy_nogate", "init_from={out}/stage1/refiner",
+          "data_dir={out}/stage2_dagger_noisy", "data.suite={suite}", "data.episodes={train_episodes}",
+          "train.steps={stage2_steps}", "data.driver=noisy-expert", "model.use_gate=false"]
+    outputs: ["{out}/stage2_dagger_noisy_nogate/refiner"]
+  # DAgger's aggregation (data.aggregate): stage2_dagger_noisy trained on its driven recording and the expert's own
+  # recording of the same 100 episodes together, since 96 of the 100 driven episodes run to the step limit and
+  # 98% of their steps are a failed episode's:
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dagger_noisy_agg,eval_ablation_stage2_dagger_noisy_agg
+  - name: stage2_dagger_noisy_agg
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dagger_noisy_agg", "init_from={out}/stage1/refiner",
+          "data_dir={out}/stage2_dagger_noisy", "data.suite={suite}", "data.episodes={train_episodes}",
+          "train.steps={stage2_steps}", "data.driver=noisy-expert", "data.aggregate=true"]
+    outputs: ["{out}/stage2_dagger_noisy_agg/refiner"]
+  - name: "eval_ablation_{run}"
+    foreach: [{run: [stage2_dagger_noisy, stage2_dagger_noisy_nogate, stage2_dagger_noisy_agg]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
+          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
+    outputs: ["{out}/eval/ablation_{run}/results.json"]

@@ -21,8 +21,8 @@ import hashlib
 import os
 import json
 import logging
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -37,7 +37,7 @@ from rynn.refine.errors import ActionErrorConfig, ActionErrors, perturb_window
 
 log = logging.getLogger(__name__)
 NO_REGION = -1  # region-id padding: a query with no named entity behind it gets no region loss
-NOT_RECORDED = ("errors", "base_policy", "base_options", "base_fraction")  # data keys outside RefinerDataConfig.key
+NOT_RECORDED = ("errors", "base_policy", "base_options", "base_fraction", "aggregate")  # outside RefinerDataConfig.key
 DRIVER_KEYS = ("driver", "driver_options")  # in the key only when a driver is set (older recordings keep theirs)
 
 
@@ -59,6 +59,7 @@ class RefinerDataConfig:
     base_fraction: float = 0.5  # with base_policy: the share of nominal chunks that are the base's predictions
     driver: str | None = None  # a rynn-eval --policy spec that acts while the expert labels (DAgger); None: expert
     driver_options: dict = field(default_factory=dict)  # the driver's loader options (mode, PolicyConfig fields)
+    aggregate: bool = False  # with a driver: train on the expert's own episodes too (DAgger's union of the two)
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
@@ -69,12 +70,21 @@ class RefinerDataConfig:
             self.tasks = tuple(int(t) for t in self.tasks)
         if not 0.0 <= self.base_fraction <= 1.0:
             raise ConfigError(f"data.base_fraction must be in [0, 1], got {self.base_fraction}")
+        if self.aggregate and self.driver is None:
+            raise ConfigError("data.aggregate joins the expert's episodes to a driver's: set data.driver too")
 
     def key(self) -> str:
         """A short hash of everything that changes the recorded episodes (the nominal sources do not)."""
         data = {k: v for k, v in to_dict(self).items()
                 if k not in NOT_RECORDED and (self.driver is not None or k not in DRIVER_KEYS)}
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:12]
+
+    def recordings(self) -> list[RefinerDataConfig]:
+        """The recordings a stage trains on: this one, and with `aggregate` the expert-driven recording of the same
+        episodes (its key is the one a config without a driver has, so a stage that recorded it is reused)."""
+        if not self.aggregate:
+            return [self]
+        return [self, replace(self, driver=None, driver_options={}, aggregate=False)]
 
 
 def _record_episode(env, init_state: int, max_steps: int | None, region_queries: int,
@@ -164,10 +174,15 @@ class RefinerData:
     chunk_anchor 'start', (N, A) for 'end'; chunk_batch takes a `base_fraction` of its nominal chunks from it.
     """
 
-    def __init__(self, path: Path, config: RefinerConfig, base: np.ndarray | None = None,
+    def __init__(self, path: Path | Sequence[Path], config: RefinerConfig, base: np.ndarray | None = None,
                  base_fraction: float = 0.5) -> None:
-        with np.load(path) as f:
-            self.arrays = {k: f[k] for k in f.files}
+        parts = []
+        for p in [path] if isinstance(path, (str, Path)) else path:  # several recordings: their episodes in turn
+            with np.load(p) as f:
+                parts.append({k: f[k] for k in f.files})
+        if not parts:
+            raise ValueError("RefinerData needs at least one recording")
+        self.arrays = {k: np.concatenate([a[k] for a in parts]) for k in parts[0]}
         self.config = config
         lengths = self.arrays["lengths"]
         self.starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])

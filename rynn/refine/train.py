@@ -6,7 +6,8 @@
 - Stage 2, the full refiner (all but the stage-1 heads): nominal chunks are synthetic perturbations of the expert's
   (rynn.refine.errors) and, with `data.base_policy` set, for a `data.base_fraction` of them, the base policy's own
   predictions on the recorded states (rynn.refine.base_chunks, computed once and cached beside the data); the loss
-  is Eq. 6.
+  is Eq. 6. With `data.driver` the recording is DAgger's (rynn.refine.data), and with `data.aggregate` the expert's
+  own recording of the same episodes joins it: DAgger trains on the union of the two.
 - Stage 3, adapter only: everything but the benchmark adapter's MLPs is frozen, trained on the action loss alone,
   on another suite's trajectories.
 
@@ -164,18 +165,21 @@ def train(recipe: RefinerRecipe, progress: bool = True, resolve_base: Resolver |
     if recipe.data.image_size != c.image_size:
         raise ConfigError(f"data.image_size ({recipe.data.image_size}) must equal the refiner's image_size "
                           f"({c.image_size}): the depth and region targets are at that size")
-    path = Path(recipe.data_dir or out) / f"data-{recipe.data.suite}-{recipe.data.key()}-q{c.region_queries}.npz"
+    paths = [Path(recipe.data_dir or out) / f"data-{d.suite}-{d.key()}-q{c.region_queries}.npz"
+             for d in recipe.data.recordings()]  # with data.aggregate, the expert's recording joins the driver's
     with acc.main_process_first():
-        record(recipe.data, c.region_queries, path, progress and acc.is_main_process, resolve=resolve_base)
+        for config, path in zip(recipe.data.recordings(), paths, strict=True):
+            record(config, c.region_queries, path, progress and acc.is_main_process, resolve=resolve_base)
     base = None
     if recipe.stage != 1 and recipe.data.base_policy:  # stage 1 trains on geometry alone
         if resolve_base is None:
             raise ConfigError(f"data.base_policy={recipe.data.base_policy!r} needs a policy resolver: run "
                               "`python -m rynn.refine.train`, or pass resolve_base=rynn.eval.policies.resolve_policy")
         with acc.main_process_first():
-            base = base_predictions(path, recipe.data.base_policy, recipe.data.base_options, c,
-                                    progress and acc.is_main_process, resolve=resolve_base)
-    data = RefinerData(path, c, base, recipe.data.base_fraction)
+            base = np.concatenate([base_predictions(path, recipe.data.base_policy, recipe.data.base_options, c,
+                                                    progress and acc.is_main_process, resolve=resolve_base)
+                                   for path in paths])
+    data = RefinerData(paths, c, base, recipe.data.base_fraction)
     params = set_trainable(model, recipe.stage)
     optimizer = torch.optim.AdamW(params, lr=recipe.train.lr, weight_decay=recipe.train.weight_decay)
     step = _resume(out, model, optimizer, recipe)

@@ -38,3 +38,23 @@ def test_the_key_names_a_driver_only_when_one_is_set(tmp_path):
     with pytest.raises(ConfigError, match="data.driver='noop' needs a policy resolver"):
         record(RefinerDataConfig(tasks=(0,), episodes=1, max_steps=2, image_size=32, driver="noop"), 2,
                tmp_path / "d.npz", progress=False)
+
+
+def test_aggregate_trains_on_the_driver_s_and_the_expert_s_episodes_together(tmp_path, tiny_config):
+    from rynn.refine.data import RefinerData
+
+    q = tiny_config.region_queries
+    config = RefinerDataConfig(tasks=(0,), episodes=1, max_steps=STEPS, image_size=32, driver="noop", aggregate=True)
+    driven, expert = config.recordings()
+    assert driven is config and (expert.driver, expert.aggregate) == (None, False)
+    assert expert.key() == RefinerDataConfig(tasks=(0,), episodes=1, max_steps=STEPS, image_size=32).key()
+    assert config.key() == RefinerDataConfig(**{**config.__dict__, "aggregate": False}).key()  # the same recording
+    paths = [record(c, q, tmp_path / f"{i}.npz", progress=False, resolve=resolve_policy)
+             for i, c in enumerate(config.recordings())]
+    data = RefinerData(paths, tiny_config)
+    parts = [RefinerData(p, tiny_config) for p in paths]
+    assert len(data) == sum(len(p) for p in parts) and data.texts == parts[0].texts + parts[1].texts
+    assert np.array_equal(data.arrays["state"], np.concatenate([p.arrays["state"] for p in parts]))
+    assert list(data.starts) == [0, len(parts[0])]  # the second recording's episodes follow the first's
+    with pytest.raises(ConfigError, match="data.aggregate joins the expert's episodes to a driver's"):
+        RefinerDataConfig(aggregate=True)

@@ -45,6 +45,19 @@ def test_each_ablation_is_stage_2_changed_in_its_lever_only():
     assert _recipe("stage2_traj3").data.episodes == 3 and _recipe("stage2").data.episodes == 10
 
 
+def test_the_noisy_expert_dagger_stages_are_stage_2_driven_by_the_noisy_expert():
+    base, dagger, nogate = (to_dict(_recipe(n)) for n in ("stage2", "stage2_dagger_noisy", "stage2_dagger_noisy_nogate"))
+    assert _differences(base, dagger) == ["data.driver", "out"] and dagger["data"]["driver"] == "noisy-expert"
+    assert dagger["data"]["base_policy"] is None  # a sim-only base: the nominal chunks stay synthetic
+    assert _differences(dagger, nogate) == ["data_dir", "model.use_gate", "out"]
+    assert _recipe("stage2_dagger_noisy_nogate").data_dir == _recipe("stage2_dagger_noisy").out  # one recording
+    assert _recipe("stage2_dagger_noisy").data.key() != _recipe("stage2").data.key()
+    agg = _recipe("stage2_dagger_noisy_agg")
+    assert _differences(dagger, to_dict(agg)) == ["data.aggregate", "data_dir", "out"] and agg.data.aggregate
+    assert [d.key() for d in agg.data.recordings()] == [_recipe("stage2_dagger_noisy").data.key(),
+                                                        _recipe("stage2").data.key()]  # the driven and stage 2's
+
+
 def test_the_ablation_without_stage_1_builds_the_model_stage_1_would_have_given():
     stage1, nostage1 = _recipe("stage1"), _recipe("stage2_nostage1")
     assert nostage1.init_from is None and _recipe("stage2").init_from == f"{stage1.out}/refiner"
@@ -62,7 +75,7 @@ def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the
         assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
     assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
     evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
-    assert len(evals) == 7
+    assert len(evals) == 10  # the bare base, the six ablations and the three DAgger refiners below
     bare = evals.pop("eval_ablation_noisy_expert")
     for name, argv in evals.items():
         run = name.removeprefix("eval_ablation_")
