@@ -40,6 +40,7 @@ vars:
   refit_steps: 2000              # the head lever: steps of the continuous head's refit on its frozen backbone
   fg_weight: 4.0                 # VQ lever: extra loss weight of foreground (object) pixels
   shifts: 2                      # augmentation (section 15): shifted encodings of every frame beside the recorded one
+  dagger_episodes: 10            # DAgger (section 16): episodes a task the policy drives (init states 0..N-1)
   dart_sigma: 0.2                # DART: noise on the executed motion of the recorded demos (labels stay clean)
   first_heldout: 40
   heldout_episodes: 10
@@ -348,6 +349,30 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_short_shift_discrete"]
     outputs: ["{out}/eval/small_dart_xyz_short_shift_discrete/results.json"]
+  # Section 16, DAgger for the policy: the 46-of-100 policy (small_dart_xyz_short_refit_full, continuous head) drives
+  # {dagger_episodes} episodes a task (init states 0..{dagger_episodes}-1, training ones) and the expert labels every
+  # state it reaches (rynn-record --driver; failed episodes are kept). The head is then refit as
+  # refit_small_dart_xyz_short_full was, from the same 3000-step checkpoint, with those samples added to its
+  # training split (rynn-refit-head --extra-datasets, which tokenises them into the run's cache_dir first): the one
+  # lever against small_dart_xyz_short_refit_full.
+  #   rynn-pipeline recipes/ladder.yaml --only record_dagger vars.workers=2
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only refit_small_dart_xyz_short_dagger
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_short_dagger_continuous
+  - name: record_dagger
+    run: [rynn-record, --suite, "{suite}", --tasks, "{tasks}", --episodes-per-task, "{dagger_episodes}",
+          --image-size, "{image_size}", --workers, "{workers}", --driver, "{out}/small_dart_xyz_short_refit_full",
+          --driver-mode, continuous, --out, "{out}/data/{suite}_dagger"]
+    resume: [--resume]
+    outputs: ["{out}/data/{suite}_dagger"]
+  - name: refit_small_dart_xyz_short_dagger
+    run: [rynn-refit-head, "{out}/small_dart_xyz_short/checkpoints/last", --out,
+          "{out}/small_dart_xyz_short_dagger", --steps, "{refit_steps}", --extra-datasets, "{out}/data/{suite}_dagger"]
+    outputs: ["{out}/small_dart_xyz_short_dagger/head_refit.json"]
+  - name: eval_small_dart_xyz_short_dagger_continuous
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_short_dagger", --mode, continuous, --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_short_dagger_continuous"]
+    outputs: ["{out}/eval/small_dart_xyz_short_dagger_continuous/results.json"]
   - name: results
     builtin: results
     args:

@@ -25,11 +25,26 @@ def build_parser() -> argparse.ArgumentParser:
     add_backend_args(p)
     add_dataclass_options(p, RecordConfig, (
         "resume", "seed", "commit_every", "repo_id", "action_noise", "action_noise_dims", "object_state", "perturb",
-        "level",
+        "level", "driver", "driver_mode",
     ), flags={"action_noise": {"metavar": "SIGMA"}, "perturb": {"type": str},
               "action_noise_dims": {"type": int_list("action dimensions like 0,1,2"), "metavar": "DIMS"}})
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
+
+
+def driver_factory(config):
+    """--driver resolved as rynn-eval resolves --policy (a picklable env -> policy factory), or None; a checkpoint
+    trained on another image size than --image-size is refused."""
+    if not config.driver:
+        return None
+    from rynn.eval.policies import resolve_policy
+
+    factory = resolve_policy(config.driver, {"mode": config.driver_mode} if config.driver_mode else {})
+    trained = getattr(factory, "image_size", None)
+    if trained is not None and trained != config.image_size:
+        raise ValueError(f"--driver {config.driver} was trained on {trained} px renders, but --image-size is "
+                         f"{config.image_size}")
+    return factory
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -50,7 +65,7 @@ def _main(argv: list[str]) -> int:
     signal.signal(signal.SIGTERM, sigterm_to_interrupt)  # finalize what was saved, as on Ctrl-C
     config = RecordConfig(**config_values(args, RecordConfig))
     with use_backend(backend):
-        summary = record(config, progress_bar=not args.quiet)
+        summary = record(config, progress_bar=not args.quiet, driver_factory=driver_factory(config))
     print(json.dumps({k: v for k, v in summary.items() if k != "tasks"}))
     for task, counts in summary["tasks"].items():
         print(f"{task}: saved {counts['saved']}/{counts['attempted']} demos, {counts['frames']} frames, "

@@ -1,7 +1,9 @@
 """Record scripted-expert demonstrations of the suite as a LeRobotDataset v3 (`rynn-record`).
 
 Episode i of a task starts from the task's init state i. Only successful demonstrations are kept, and no-op steps
-(no motion and the gripper command unchanged) are dropped, as in LIBERO's regenerated datasets. Rollouts run in
+(no motion and the gripper command unchanged) are dropped, as in LIBERO's regenerated datasets. With a driver
+(DAgger) a policy acts instead of the expert, the expert's action at each state the policy reaches is the label,
+and every episode is kept whatever its outcome: its states are the ones the policy needs labels for. Rollouts run in
 spawned worker processes (a process forked after its parent rendered with EGL hangs), or on Ray actors (`--backend
 ray`); the parent alone writes, in a fixed order, so the dataset does not depend on the number of workers. Crash safety: see `record_progress`.
 With `perturb` every demo's env applies those perturbation factors (rynn.sim.perturb) at the given level, seeded by
@@ -35,6 +37,7 @@ from rynn.sim.pool import FAIL_WORKER_DIED, PoolBackend, current_backend, ordere
 from rynn.sim.rollout import EnvFactory, SimEnvFactory, StepOutcome, episode_seed, exception_reason, run_steps
 
 ExpertFactory = Callable[[Any], Any]  # picklable env -> expert with reset() and select_action(obs)
+DriverFactory = Callable[[Any], Any]  # picklable env -> policy (rynn.eval.policies.resolve_policy gives one)
 
 
 def scripted_expert(env: Any) -> Any:
@@ -80,11 +83,18 @@ class Demo:
     noops: int = 0
     failure: str | None = None
     frames: dict[str, np.ndarray] = field(default_factory=dict, repr=False)  # feature key -> (T, ...)
+    keep_failures: bool = False  # a DAgger episode: kept whatever its outcome
+
+    @property
+    def saved(self) -> bool:
+        """Whether the recording keeps this demo: a success, or any driven episode that ran without error."""
+        return self.success or (self.keep_failures and self.length > 0)
 
     def summary(self) -> dict[str, Any]:
         """The progress-file record of this demo."""
-        return {"saved": self.success, "frames": self.length, "steps": self.steps, "noops": self.noops,
-                "failure": self.failure}
+        out = {"saved": self.saved, "frames": self.length, "steps": self.steps, "noops": self.noops,
+               "failure": self.failure}
+        return {**out, "success": self.success} if self.keep_failures else out  # a driven episode: did it succeed
 
     @property
     def length(self) -> int:
@@ -109,10 +119,12 @@ def noisy_action(action: np.ndarray, noise: ActionNoise, rng: np.random.Generato
 
 
 def rollout_demo(env: Any, expert: Any, suite: str, task: int, init_state: int, seed: int,
-                 action_noise: ActionNoise = ActionNoise()) -> Demo:
+                 action_noise: ActionNoise = ActionNoise(), driver: Any = None) -> Demo:
     """Run the expert from `init_state`; keep the non-no-op frames of a successful episode. With `action_noise`
-    the env executes the expert's action plus noise (DART) while the frame keeps the clean action."""
-    demo = Demo(suite, task, init_state, "", success=False, steps=0)
+    the env executes the expert's action plus noise (DART) while the frame keeps the clean action. With `driver`
+    (a policy: reset(), select_action(obs)) the env executes the driver's action and the frame keeps the expert's
+    (DAgger), and the frames are kept whatever the outcome (an error still drops them)."""
+    demo = Demo(suite, task, init_state, "", success=False, steps=0, keep_failures=driver is not None)
     columns: dict[str, list[np.ndarray]] = {k: [] for k in (*map(image_key, VIEWS), OBS_STATE, ACTION)}
     outcome = StepOutcome()  # filled as the loop goes: the steps taken survive an exception
     try:
@@ -123,6 +135,23 @@ def rollout_demo(env: Any, expert: Any, suite: str, task: int, init_state: int, 
         expert.reset()
         rng = np.random.default_rng([ep_seed, 1])
         previous: list[np.ndarray | None] = [None]
+        driven: list[np.ndarray] = []  # the driver's action for the observation the expert has just labelled
+        if driver is not None:
+            if callable(getattr(driver, "seed", None)):
+                driver.seed(ep_seed)
+            driver.reset()
+
+        def label(o: dict[str, Any]) -> np.ndarray:
+            action = np.asarray(expert.select_action({**o, TASK: instruction}), np.float32)
+            if driver is not None:
+                executed = np.asarray(driver.select_action({**o, TASK: instruction}), np.float32)
+                if executed.shape != action.shape or not np.all(np.isfinite(executed)):
+                    raise ValueError(f"driver action {executed.tolist()}: expected {action.shape[0]} finite values")
+                driven[:] = [executed]
+            return action
+
+        def execute(action: np.ndarray) -> np.ndarray:
+            return driven[0] if driver is not None else noisy_action(action, action_noise, rng)
 
         def keep(seen: dict[str, Any], action: np.ndarray) -> None:
             if is_noop(action, previous[0]):
@@ -135,13 +164,12 @@ def rollout_demo(env: Any, expert: Any, suite: str, task: int, init_state: int, 
             previous[0] = action
 
         # an unstable simulation (MuJoCo reset it) or a non-finite state ends the demo unsaved, like a timeout
-        run_steps(env, lambda o: np.asarray(expert.select_action({**o, TASK: instruction}), np.float32),
-                  obs, execute=lambda a: noisy_action(a, action_noise, rng), on_step=keep, outcome=outcome)
+        run_steps(env, label, obs, execute=execute, on_step=keep, outcome=outcome)
         demo.success, demo.failure = outcome.success, outcome.failure
     except Exception as exc:  # noqa: BLE001 - a failed demo is reported and not saved
-        demo.success, demo.failure = False, exception_reason(exc)
+        demo.success, demo.failure, demo.keep_failures = False, exception_reason(exc), False
     demo.steps = outcome.steps
-    if demo.success:
+    if demo.success or demo.keep_failures:
         demo.frames = _stack(columns)
     return demo
 
@@ -150,12 +178,13 @@ class DemoRunner:
     """Rolls demos out one after another, keeping the env and expert while the (suite, task) stays the same."""
 
     def __init__(self, env_factory: EnvFactory, expert_factory: ExpertFactory, seed: int,
-                 action_noise: ActionNoise = ActionNoise()) -> None:
+                 action_noise: ActionNoise = ActionNoise(), driver_factory: DriverFactory | None = None) -> None:
         self.env_factory, self.expert_factory, self.seed = env_factory, expert_factory, seed
-        self.action_noise = action_noise
+        self.action_noise, self.driver_factory = action_noise, driver_factory
         self._key: tuple[str, int] | None = None
         self._env: Any = None
         self._expert: Any = None
+        self._driver: Any = None
 
     def __call__(self, item: tuple[str, int, int]) -> Demo:
         suite, task, init_state = item
@@ -164,8 +193,10 @@ class DemoRunner:
                 self._env.close()
             self._env = self.env_factory(suite, task)
             self._expert = self.expert_factory(self._env)
+            self._driver = None if self.driver_factory is None else self.driver_factory(self._env)
             self._key = (suite, task)
-        return rollout_demo(self._env, self._expert, suite, task, init_state, self.seed, self.action_noise)
+        return rollout_demo(self._env, self._expert, suite, task, init_state, self.seed, self.action_noise,
+                            self._driver)
 
 
 def iter_demos(items: Sequence[tuple[str, int, int]], runner: DemoRunner, workers: int,
@@ -243,8 +274,14 @@ def record(
     expert_factory: ExpertFactory | None = None,
     plan: dict[str, list[int]] | None = None,
     progress_bar: bool = True,
+    driver_factory: DriverFactory | None = None,
 ) -> dict[str, Any]:
-    """Record the expert's successful demos into `config.out`; returns counts per task and in total."""
+    """Record the expert's successful demos into `config.out` (with `config.driver`, every episode that
+    `driver_factory`'s policy drives); returns counts per task and in total."""
+    if bool(config.driver) != (driver_factory is not None):
+        raise ValueError(f"driver {config.driver!r} and driver_factory {driver_factory!r}: a driven recording needs "
+                         "both (rynn-record resolves --driver with rynn.eval.policies.resolve_policy), a plain one "
+                         "neither")
     plan = plan if plan is not None else resolve_plan(config)
     perturbation = config.sim_perturbation
     if perturbation is not None and env_factory is not None and getattr(env_factory, "perturbation", None) \
@@ -252,7 +289,7 @@ def record(
         raise ValueError(f"--perturb needs an env factory that applies {perturbation}, got {env_factory!r}")
     env_factory = env_factory or SimEnvFactory(config.image_size, object_state=config.object_state,
                                                perturbation=perturbation)
-    runner = DemoRunner(env_factory, expert_factory or scripted_expert, config.seed, config.noise)
+    runner = DemoRunner(env_factory, expert_factory or scripted_expert, config.seed, config.noise, driver_factory)
     dataset, progress = _open_dataset(config)
     items = [(s, t, i) for s, tasks in plan.items() for t in tasks for i in range(config.episodes_per_task)
              if Progress.key(s, t, i) not in progress.done]
@@ -260,7 +297,7 @@ def record(
     try:
         with tqdm(items, desc=f"record {config.suite}", unit="ep", disable=not progress_bar) as bar:
             for demo in iter_demos(items, runner, config.workers):
-                if demo.success:
+                if demo.saved:
                     _write_demo(dataset, demo)
                     since_commit += 1
                 else:

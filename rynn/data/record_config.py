@@ -18,6 +18,7 @@ from rynn.constants import DEFAULT_IMAGE_SIZE, GRIPPER, MOTION_DIMS, STATE_DIM
 # Settings that must match between a recording and its --resume.
 RESUME_KEYS = ("suite", "image_size", "videos", "seed", "repo_id", "action_noise", "action_noise_dims",
                "object_state", "perturbation")
+DRIVER_KEYS = ("driver", "driver_mode")  # in the identity only when a driver is set
 # DART noise goes on the translation by default: noise on the rotation too tilted the gripper at every step, and the
 # expert then spent three quarters of its frames straightening it (docs/RESULTS.md, section 5)
 TRANSLATION_DIMS = (0, 1, 2)
@@ -60,6 +61,10 @@ class RecordConfig:
                                                "(eval/perturbations/*.yaml), applied to every demo and seeded by "
                                                "--seed (recorded in record_progress.json)")
     level: int = option(2, help="level of the --perturb factors, 1..3")
+    driver: str = option("", help="DAgger: this rynn-eval --policy (a checkpoint folder or a built-in) acts, and the "
+                                  "expert's action at every state it reaches is the label; every episode is kept, "
+                                  "success or not (recorded in record_progress.json)")
+    driver_mode: str = option("", help="the driver's --mode (continuous | discrete) when it is a checkpoint")
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
@@ -77,6 +82,11 @@ class RecordConfig:
             self.tasks = tuple(int(t) for t in self.tasks)
         if self.object_state and self.suite == "all":
             raise ValueError("object_state needs one suite (its scenes fix the state's size), got suite 'all'")
+        if self.driver_mode and not self.driver:
+            raise ValueError(f"driver_mode {self.driver_mode!r} needs a --driver")
+        if self.driver and self.action_noise > 0:
+            raise ValueError(f"--driver (DAgger: the driver's own actions) and --action-noise {self.action_noise} "
+                             "(DART: the expert's noised actions) are two ways to leave the expert's states: pick one")
         if self.perturb:
             from rynn.sim.perturb import Perturbation, parse_factors
 
@@ -110,8 +120,10 @@ class RecordConfig:
         return object_state_dim(self.suite)
 
     def identity(self) -> dict[str, Any]:
-        """The settings a resumed recording must share with the original one."""
-        return {k: list(v) if isinstance(v := getattr(self, k), tuple) else v for k in RESUME_KEYS}  # as in JSON
+        """The settings a resumed recording must share with the original one (the driver's only when one is set:
+        recordings made before it existed resume as they did)."""
+        keys = RESUME_KEYS + (DRIVER_KEYS if self.driver else ())
+        return {k: list(v) if isinstance(v := getattr(self, k), tuple) else v for k in keys}  # as in JSON
 
     @property
     def noise(self) -> ActionNoise:

@@ -8,7 +8,8 @@ while those move under it, with its L1 as one term of the unified loss.
 Here the backbone runs once, without gradients, over every policy sample of the run's own training and held-out
 splits (the checkpoint's `train_config.json` names the datasets, caches and split seed). Its prompt hidden states
 are kept in fp16 and only the head trains on them, with the L1 of the main loss, AdamW and a cosine schedule from
-the trained head's weights. The backbone, the LM head and the tokenizers are unchanged, so the discrete head of the
+the trained head's weights. `extra_datasets` adds every policy sample of other datasets (a DAgger recording of the
+policy's own states) to the training split; the held-out split stays the run's. The backbone, the LM head and the tokenizers are unchanged, so the discrete head of the
 output folder is the checkpoint's.
 
 The output is the checkpoint folder (without its training state) with the refit head's weights and
@@ -23,7 +24,7 @@ import math
 import shutil
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -60,6 +61,9 @@ class HeadRefitConfig:
     feature_batch: int = option(64, help="samples per backbone forward while extracting the prompt states")
     shifted: bool = option(False, help="of an augmented run (data.shifts > 0), also extract the shifted variants of "
                                        "its training frames: (shifts + 1) x the extraction time and memory")
+    extra_datasets: str = option("", help="comma-separated LeRobot datasets (e.g. a rynn-record --driver recording) "
+                                          "whose every policy sample joins the training split, tokenised into the "
+                                          "run's cache_dir; the held-out split stays the run's")
 
     def __post_init__(self) -> None:
         for name in ("steps", "batch_size", "eval_every", "save_every", "feature_batch"):
@@ -169,8 +173,13 @@ def refit_head(checkpoint: str | Path, out: str | Path, config: HeadRefitConfig 
     recipe = load_recipe(recipe_file)
     data = build_training_data(recipe.data, model.config, recipe.train.seed, Accelerator(cpu=True))
     t0 = time.perf_counter()
-    train = prompt_features(model, policy_items(data.train, cfg.shifted), data.collate, cfg.feature_batch,
-                            "train prompts", progress)
+    items = policy_items(data.train, cfg.shifted)
+    extras = [d for d in cfg.extra_datasets.split(",") if d]
+    if extras:  # all of their episodes train (held_out_fraction 0), with the run's tokenizers and sample layout
+        extra = build_training_data(replace(recipe.data, datasets=extras, held_out_fraction=0.0), model.config,
+                                    recipe.train.seed, Accelerator(cpu=True))
+        items += policy_items(extra.train)
+    train = prompt_features(model, items, data.collate, cfg.feature_batch, "train prompts", progress)
     held = prompt_features(model, policy_items(data.held_out), data.collate, cfg.feature_batch, "held-out prompts",
                            progress)
     extract_s = time.perf_counter() - t0

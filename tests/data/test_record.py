@@ -283,3 +283,57 @@ def test_perturb_settings_are_checked_before_recording():
     with pytest.raises(ValueError, match="an env factory that applies"):
         record(fake_config("x", perturb="camera"), make_env, make_expert, plan={"fake": [0]})
     assert RecordConfig(suite="spatial", out="x").identity()["perturbation"] is None
+
+
+class _StillDriver:
+    """A driver policy that never moves and keeps the gripper open; counts its resets."""
+
+    def __init__(self):
+        self.resets, self.seen = 0, []
+
+    def reset(self):
+        self.resets += 1
+
+    def select_action(self, obs):
+        self.seen.append(obs[TASK])
+        return np.array([0, 0, 0, 0, 0, 0, -1.0], np.float32)
+
+
+def test_a_driver_acts_the_expert_labels_and_failed_episodes_are_kept(tmp_path):
+    """rynn-record --driver (DAgger): the env executes the driver's actions, each frame keeps the expert's action at
+    the state the driver reached, and an episode that does not succeed is kept too (its states are the point)."""
+    from rynn.data.record import rollout_demo
+
+    class Executed:
+        def __init__(self, env):
+            self.env, self.actions, self.unwrapped = env, [], env
+
+        def reset(self, **kw):
+            return self.env.reset(**kw)
+
+        def step(self, a):
+            self.actions.append(np.asarray(a))
+            return self.env.step(a)
+
+    env, driver = Executed(make_env("fake", 1)), _StillDriver()  # task 1 never succeeds: truncated after 12 steps
+    demo = rollout_demo(env, make_expert(env), "fake", 1, 0, seed=0, driver=driver)
+    assert not demo.success and demo.saved and demo.length > 0 and driver.resets == 1
+    assert np.abs(np.stack(env.actions)[:, :6]).max() == 0  # the driver's still actions were executed
+    assert (demo.frames[ACTION][:, 0] == 0.5).all()  # the labels are the expert's (its moving steps; no-ops dropped)
+    assert driver.seen[0] == "fake instruction 1"
+    assert demo.summary()["success"] is False and demo.summary()["saved"] is True
+    plain = rollout_demo(make_env("fake", 1), make_expert(None), "fake", 1, 0, seed=0)
+    assert not plain.saved and "success" not in plain.summary()  # without a driver a failure is dropped, as before
+
+    out = tmp_path / "dagger"
+    summary = record(fake_config(out, episodes_per_task=2, driver="still"), make_env, make_expert,
+                     plan={"fake": [0, 1]}, progress_bar=False, driver_factory=lambda env: _StillDriver())
+    assert summary["episodes"] == 4  # task 1's two failures are kept
+    assert Progress.load(out).config["driver"] == "still"
+    with pytest.raises(ValueError, match="a driven recording needs both"):
+        record(fake_config(tmp_path / "x", driver="still"), make_env, make_expert, plan={"fake": [0]})
+    with pytest.raises(ValueError, match="pick one"):
+        RecordConfig(suite="spatial", out="x", driver="expert", action_noise=0.2)
+    with pytest.raises(ValueError, match="needs a --driver"):
+        RecordConfig(suite="spatial", out="x", driver_mode="discrete")
+    assert "driver" not in RecordConfig(suite="spatial", out="x").identity()  # older recordings resume as before

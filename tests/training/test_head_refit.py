@@ -119,3 +119,28 @@ def test_a_refit_of_a_refit_resumes(refit: tuple[Path, dict], tmp_path: Path) ->
     assert report["source"] == str(refit[0])
     assert report["held_out_l1_before"] == pytest.approx(refit[1]["held_out_l1_after"], rel=1e-4)
 
+
+
+def test_extra_datasets_join_the_training_split_and_leave_the_held_out_one(checkpoint: Path, refit: tuple[Path, dict],
+                                                                           tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    from accelerate import Accelerator
+
+    from rynn.runs import TRAIN_CONFIG_FILE
+    from rynn.training.data import build_training_data
+    from rynn.training.head_refit import policy_items
+    from rynn.training.recipe import load_recipe
+
+    recipe = load_recipe(checkpoint / TRAIN_CONFIG_FILE)
+    extra = recipe.data.datasets[0]  # the run's own dataset again: every one of its episodes now trains
+    config = replace(CONFIG, steps=2, extra_datasets=str(extra))
+    report = refit_head(checkpoint, tmp_path / "extra", config, progress=False)
+    model = RynnPolicy.from_pretrained(refit[0]).model
+    whole = build_training_data(replace(recipe.data, datasets=[extra], held_out_fraction=0.0), model.config,
+                                recipe.train.seed, Accelerator(cpu=True))
+    base = refit[1]
+    assert report["train_samples"] == base["train_samples"] + len(policy_items(whole.train))
+    assert report["held_out_samples"] == base["held_out_samples"]
+    assert report["held_out_l1_before"] == base["held_out_l1_before"]  # the same head on the same held-out split
+    assert report["config"]["extra_datasets"] == str(extra)
