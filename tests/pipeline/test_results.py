@@ -186,6 +186,12 @@ def test_ladder_rungs_differ_in_their_lever():
     assert [p.fill(a) for a in shift.run] == [
         "rynn-refit-head", "runs/ladder/small_dart_xyz_short_shift/checkpoints/last",
         "--out", "runs/ladder/small_dart_xyz_short_shift_refit", "--steps", "2000"]
+    dagger = next(s for s in p.stages if s.name == "refit_small_dart_xyz_short_dagger")  # short_full's + DAgger data
+    assert [p.fill(a) for a in dagger.run] == [p.fill(a) for a in full.run][:3] + [
+        "runs/ladder/small_dart_xyz_short_dagger", "--steps", "2000", "--extra-datasets", "runs/ladder/data/spatial_dagger"]
+    record = [p.fill(a) for a in next(s for s in p.stages if s.name == "record_dagger").run]
+    assert record[record.index("--driver") + 1] == p.fill(full.run[full.run.index("--out") + 1])  # its policy drives
+    assert record[record.index("--out") + 1] == "runs/ladder/data/spatial_dagger"
     assert p.stages[-1].builtin == "results"
 
 
