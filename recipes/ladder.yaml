@@ -373,6 +373,30 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_short_dagger_continuous"]
     outputs: ["{out}/eval/small_dart_xyz_short_dagger_continuous/results.json"]
+  # The same with corrective labels (rynn-record --driver-labels corrective): on the policy's states the scripted
+  # expert's plan rises to its travel height before every approach (27% of the record_dagger labels are an
+  # open-gripper rise, which the demos never hold); the corrective expert approaches sideways from where the gripper
+  # is. The one lever against small_dart_xyz_short_dagger:
+  #   rynn-pipeline recipes/ladder.yaml --only record_dagger_corrective vars.workers=2
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only refit_small_dart_xyz_short_dagger_corrective
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_short_dagger_corrective_continuous vars.workers=2
+  - name: record_dagger_corrective
+    run: [rynn-record, --suite, "{suite}", --tasks, "{tasks}", --episodes-per-task, "{dagger_episodes}",
+          --image-size, "{image_size}", --workers, "{workers}", --driver, "{out}/small_dart_xyz_short_refit_full",
+          --driver-mode, continuous, --driver-labels, corrective, --out, "{out}/data/{suite}_dagger_corrective"]
+    resume: [--resume]
+    outputs: ["{out}/data/{suite}_dagger_corrective"]
+  - name: refit_small_dart_xyz_short_dagger_corrective
+    run: [rynn-refit-head, "{out}/small_dart_xyz_short/checkpoints/last", --out,
+          "{out}/small_dart_xyz_short_dagger_corrective", --steps, "{refit_steps}", --extra-datasets,
+          "{out}/data/{suite}_dagger_corrective"]
+    outputs: ["{out}/small_dart_xyz_short_dagger_corrective/head_refit.json"]
+  - name: eval_small_dart_xyz_short_dagger_corrective_continuous
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_short_dagger_corrective", --mode, continuous, --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out,
+          "{out}/eval/small_dart_xyz_short_dagger_corrective_continuous"]
+    outputs: ["{out}/eval/small_dart_xyz_short_dagger_corrective_continuous/results.json"]
   - name: results
     builtin: results
     args:

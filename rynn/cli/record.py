@@ -25,7 +25,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_backend_args(p)
     add_dataclass_options(p, RecordConfig, (
         "resume", "seed", "commit_every", "repo_id", "action_noise", "action_noise_dims", "object_state", "perturb",
-        "level", "driver", "driver_mode",
+        "level", "driver", "driver_mode", "driver_labels",
     ), flags={"action_noise": {"metavar": "SIGMA"}, "perturb": {"type": str},
               "action_noise_dims": {"type": int_list("action dimensions like 0,1,2"), "metavar": "DIMS"}})
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -16,6 +16,7 @@ import logging
 import shutil
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -40,11 +41,12 @@ ExpertFactory = Callable[[Any], Any]  # picklable env -> expert with reset() and
 DriverFactory = Callable[[Any], Any]  # picklable env -> policy (rynn.eval.policies.resolve_policy gives one)
 
 
-def scripted_expert(env: Any) -> Any:
-    """The default expert factory: the suite's scripted expert (imported in the worker, after MUJOCO_GL is set)."""
+def scripted_expert(env: Any, corrective: bool = False) -> Any:
+    """The default expert factory: the suite's scripted expert (imported in the worker, after MUJOCO_GL is set);
+    `corrective` for a driven recording's `driver_labels` corrective."""
     from rynn.sim.experts import make_expert
 
-    return make_expert(env)
+    return make_expert(env, corrective)
 
 log = logging.getLogger(__name__)
 
@@ -289,7 +291,8 @@ def record(
         raise ValueError(f"--perturb needs an env factory that applies {perturbation}, got {env_factory!r}")
     env_factory = env_factory or SimEnvFactory(config.image_size, object_state=config.object_state,
                                                perturbation=perturbation)
-    runner = DemoRunner(env_factory, expert_factory or scripted_expert, config.seed, config.noise, driver_factory)
+    expert_factory = expert_factory or partial(scripted_expert, corrective=config.driver_labels == "corrective")
+    runner = DemoRunner(env_factory, expert_factory, config.seed, config.noise, driver_factory)
     dataset, progress = _open_dataset(config)
     items = [(s, t, i) for s, tasks in plan.items() for t in tasks for i in range(config.episodes_per_task)
              if Progress.key(s, t, i) not in progress.done]

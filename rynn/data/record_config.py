@@ -18,7 +18,8 @@ from rynn.constants import DEFAULT_IMAGE_SIZE, GRIPPER, MOTION_DIMS, STATE_DIM
 # Settings that must match between a recording and its --resume.
 RESUME_KEYS = ("suite", "image_size", "videos", "seed", "repo_id", "action_noise", "action_noise_dims",
                "object_state", "perturbation")
-DRIVER_KEYS = ("driver", "driver_mode")  # in the identity only when a driver is set
+DRIVER_KEYS = ("driver", "driver_mode", "driver_labels")  # in the identity only when a driver is set
+DRIVER_LABELS = ("plan", "corrective")
 # DART noise goes on the translation by default: noise on the rotation too tilted the gripper at every step, and the
 # expert then spent three quarters of its frames straightening it (docs/RESULTS.md, section 5)
 TRANSLATION_DIMS = (0, 1, 2)
@@ -65,6 +66,9 @@ class RecordConfig:
                                   "expert's action at every state it reaches is the label; every episode is kept, "
                                   "success or not (recorded in record_progress.json)")
     driver_mode: str = option("", help="the driver's --mode (continuous | discrete) when it is a checkpoint")
+    driver_labels: str = option("plan", help="the expert's labels on the driver's states: plan (its own path, which "
+                                             "rises to its travel height before every approach) | corrective (the "
+                                             "approach moves sideways from where the gripper is)")
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
@@ -82,8 +86,11 @@ class RecordConfig:
             self.tasks = tuple(int(t) for t in self.tasks)
         if self.object_state and self.suite == "all":
             raise ValueError("object_state needs one suite (its scenes fix the state's size), got suite 'all'")
-        if self.driver_mode and not self.driver:
-            raise ValueError(f"driver_mode {self.driver_mode!r} needs a --driver")
+        if (self.driver_mode or self.driver_labels != "plan") and not self.driver:
+            raise ValueError(f"driver_mode {self.driver_mode!r} and driver_labels {self.driver_labels!r} need a "
+                             "--driver")
+        if self.driver_labels not in DRIVER_LABELS:
+            raise ValueError(f"expected driver_labels among {DRIVER_LABELS}, got {self.driver_labels!r}")
         if self.driver and self.action_noise > 0:
             raise ValueError(f"--driver (DAgger: the driver's own actions) and --action-noise {self.action_noise} "
                              "(DART: the expert's noised actions) are two ways to leave the expert's states: pick one")

@@ -334,6 +334,12 @@ def test_a_driver_acts_the_expert_labels_and_failed_episodes_are_kept(tmp_path):
         record(fake_config(tmp_path / "x", driver="still"), make_env, make_expert, plan={"fake": [0]})
     with pytest.raises(ValueError, match="pick one"):
         RecordConfig(suite="spatial", out="x", driver="expert", action_noise=0.2)
-    with pytest.raises(ValueError, match="needs a --driver"):
+    with pytest.raises(ValueError, match="need a --driver"):
         RecordConfig(suite="spatial", out="x", driver_mode="discrete")
+    with pytest.raises(ValueError, match="need a --driver"):
+        RecordConfig(suite="spatial", out="x", driver_labels="corrective")
+    with pytest.raises(ValueError, match="driver_labels among"):
+        RecordConfig(suite="spatial", out="x", driver="expert", driver_labels="local")
+    assert RecordConfig(suite="spatial", out="x", driver="expert", driver_labels="corrective").identity()[
+        "driver_labels"] == "corrective"
     assert "driver" not in RecordConfig(suite="spatial", out="x").identity()  # older recordings resume as before

@@ -192,6 +192,13 @@ def test_ladder_rungs_differ_in_their_lever():
     record = [p.fill(a) for a in next(s for s in p.stages if s.name == "record_dagger").run]
     assert record[record.index("--driver") + 1] == p.fill(full.run[full.run.index("--out") + 1])  # its policy drives
     assert record[record.index("--out") + 1] == "runs/ladder/data/spatial_dagger"
+    corrective = [p.fill(a) for a in next(s for s in p.stages if s.name == "record_dagger_corrective").run]
+    assert sorted(set(corrective) ^ set(record)) == [  # the labels only
+        "--driver-labels", "corrective", "runs/ladder/data/spatial_dagger", "runs/ladder/data/spatial_dagger_corrective"]
+    refit = [p.fill(a) for a in next(s for s in p.stages if s.name == "refit_small_dart_xyz_short_dagger_corrective").run]
+    assert sorted(set(refit) ^ {p.fill(a) for a in dagger.run}) == [
+        "runs/ladder/data/spatial_dagger", "runs/ladder/data/spatial_dagger_corrective",
+        "runs/ladder/small_dart_xyz_short_dagger", "runs/ladder/small_dart_xyz_short_dagger_corrective"]
     assert p.stages[-1].builtin == "results"
 
 

@@ -50,3 +50,18 @@ def test_expert_is_deterministic_and_moves_every_step():
     assert np.abs(a[:, :6]).max(axis=1).min() > 0.02  # every action moves the eef
     assert np.abs(np.diff(s[:, :6], axis=0)).max(axis=1).min() > 5e-4  # and the eef really moved
     env.close()
+
+
+def test_the_corrective_expert_approaches_from_below_without_the_travel_height_detour():
+    """make_expert(env, corrective=True), the DAgger labeller: at the start (above the travel height) it acts as the
+    demos' expert; from low beside the block the demos' expert rises to its travel height first, the corrective
+    one moves more sideways and only rises to its clearance above the grasp."""
+    env = rs.make_env("spatial", 8, image_size=16)
+    obs, _ = env.reset(seed=0, options={"init_state": 0})
+    assert np.array_equal(make_expert(env).select_action(obs), make_expert(env, corrective=True).select_action(obs))
+    for _ in range(6):
+        obs, *_ = env.step(np.array([0, 0, -1, 0, 0, 0, -1.0], np.float32))
+    plan, corrective = make_expert(env).select_action(obs), make_expert(env, corrective=True).select_action(obs)
+    assert plan[2] > corrective[2] + 0.1
+    assert np.linalg.norm(corrective[:2]) > np.linalg.norm(plan[:2]) + 0.1
+    env.close()

@@ -24,15 +24,15 @@ from rynn.sim.world import World, quat_yaw
 MAX_ATTEMPTS = 3  # a skill whose predicate still fails after it ran is retried this many times in all
 
 
-def skill_for(world: World, p: Predicate) -> Skill:
-    """The skill that makes predicate `p` true."""
+def skill_for(world: World, p: Predicate, corrective: bool = False) -> Skill:
+    """The skill that makes predicate `p` true (`corrective`: pick_place's DAgger-label approach)."""
     if p.name == "On":
         obj, dest = p.args
         if OBJECT_KINDS[world.task.entity(dest).kind].name == "mat" and not OBJECT_KINDS[world.task.entity(obj).kind].yaw_period:
             return push(world, obj, dest)
-        return pick_place(world, obj, dest, "on")
+        return pick_place(world, obj, dest, "on", corrective)
     if p.name == "In":
-        return pick_place(world, *p.args, "in")
+        return pick_place(world, *p.args, "in", corrective)
     if p.name == "Open":
         return open_drawer(world, *p.args)
     if p.name == "Close":
@@ -43,8 +43,8 @@ def skill_for(world: World, p: Predicate) -> Skill:
 class ScriptedExpert:
     """Runs one skill per goal predicate, in order, retrying a skill whose predicate does not hold."""
 
-    def __init__(self, env: gym.Env):
-        self.env = env.unwrapped
+    def __init__(self, env: gym.Env, corrective: bool = False):
+        self.env, self.corrective = env.unwrapped, corrective
         self.reset()
 
     def reset(self) -> None:
@@ -58,7 +58,8 @@ class ScriptedExpert:
                 if holds(world, goal[self.goal_index]) or self.attempts >= MAX_ATTEMPTS:
                     self.goal_index, self.attempts = self.goal_index + 1, 0
                     continue
-                self.skill, self.attempts = skill_for(world, goal[self.goal_index]), self.attempts + 1
+                self.skill = skill_for(world, goal[self.goal_index], self.corrective)
+                self.attempts += 1
             action = self.skill.step(world)
             if action is not None:
                 return action.astype(np.float32)
@@ -68,6 +69,6 @@ class ScriptedExpert:
         return action_towards(world, up).astype(np.float32)
 
 
-def make_expert(env: gym.Env) -> ScriptedExpert:
-    """The scripted expert of `env`'s task."""
-    return ScriptedExpert(env)
+def make_expert(env: gym.Env, corrective: bool = False) -> ScriptedExpert:
+    """The scripted expert of `env`'s task; `corrective` labels a DAgger recording (pick_place's docstring)."""
+    return ScriptedExpert(env, corrective)

@@ -16,6 +16,7 @@ RELEASE_GAP = 0.008  # the object's bottom is released this far above its target
 SPOT_OFFSET = 0.045  # drop points in a basket: its centre and four points this far off it (m)
 PUSH_RADIUS = PLATE_RADIUS + FINGER_WIDTH  # eef distance from the plate centre while pushing (m)
 WIDE = 0.06  # containers at least this wide (half size, m) get several drop points
+CORRECTIVE_CLEARANCE = 0.04  # a corrective approach moves at least this far above the grasp height (m)
 
 
 def travel_height(world: World) -> float:
@@ -58,8 +59,12 @@ def free_spot(world: World, obj: str, dest: str, xy: np.ndarray, yaw: float) -> 
     return max(candidates, key=lambda c: min(float(np.linalg.norm(c - o)) for o in others))
 
 
-def pick_place(world: World, obj: str, dest: str, mode: str) -> Skill:
-    """Grasp `obj` from above, carry it at travel height and release it on (`mode='on'`) or in `dest`."""
+def pick_place(world: World, obj: str, dest: str, mode: str, corrective: bool = False) -> Skill:
+    """Grasp `obj` from above, carry it at travel height and release it on (`mode='on'`) or in `dest`.
+
+    `corrective` (DAgger labels, never the demos' expert): the approach moves sideways at the gripper's own height
+    (kept CORRECTIVE_CLEARANCE above the grasp height and at most the travel height) instead of rising to the travel
+    height first, so from a state below it beside the object the label is the correction, not a detour."""
     kind = OBJECT_KINDS[world.task.entity(obj).kind]
     dest_kind = OBJECT_KINDS[world.task.entity(dest).kind]
     preferred = world.yaw(dest) + np.pi / 2 if dest_kind.drawer and mode == "in" else 0.0
@@ -99,8 +104,13 @@ def pick_place(world: World, obj: str, dest: str, mode: str) -> Skill:
         last, mem["z"] = mem.get("z", np.inf), float(w.eef_pos[2])
         return reached(w, lower_target(w)) or (steps >= 2 and last - mem["z"] < STALL)
 
+    def approach_z(w: World) -> float:
+        if not corrective:
+            return zt
+        return float(np.clip(w.eef_pos[2], grasp_pos(w)[2] + CORRECTIVE_CLEARANCE, max(zt, grasp_pos(w)[2])))
+
     phases = [
-        Phase("approach", lambda w: Target([*w.pos(obj)[:2], zt], grasp_yaw(w), OPEN, tol=0.025)),
+        Phase("approach", lambda w: Target([*w.pos(obj)[:2], approach_z(w)], grasp_yaw(w), OPEN, tol=0.025)),
         Phase("descend", lambda w: Target(grasp_pos(w), grasp_yaw(w), OPEN, tol=0.006, speed=0.6)),
         Phase("close", lambda w: creep(w, grasp_yaw(w), CLOSED), done=hold(3)),
         Phase("lift", lambda w: Target([*w.eef_pos[:2], zt], mem["yaw"], CLOSED, tol=0.02), check=held),
