@@ -397,6 +397,15 @@ stages:
           --seed, "{eval_seed}", --workers, "{workers}", --out,
           "{out}/eval/small_dart_xyz_short_dagger_corrective_continuous"]
     outputs: ["{out}/eval/small_dart_xyz_short_dagger_corrective_continuous/results.json"]
+  # Section 16's probe data: the object-state recording with 50 episodes a task, so that init states 40-49 (never
+  # trained on) test benchmarks/locate_probe.py:
+  #   rynn-pipeline recipes/ladder.yaml --only record_objects50
+  #   python benchmarks/locate_probe.py runs/ladder/small_dart_xyz_short_refit_full runs/ladder/data/spatial_objects50 --test-from 40
+  - name: record_objects50
+    run: [rynn-record, --suite, "{suite}", --tasks, "{tasks}", --episodes-per-task, "50", --image-size, "{image_size}",
+          --workers, "{workers}", --object-state, --out, "{out}/data/{suite}_objects50"]
+    resume: [--resume]
+    outputs: ["{out}/data/{suite}_objects50"]
   - name: results
     builtin: results
     args:
