@@ -31,6 +31,7 @@ vars:
   rynn_base: runs/ladder/small_dart_xyz_short_refit_full
   rynn_mode: continuous
   dagger_episodes: 20            # stage2_dagger: init states 0..19 of every task, driven by the rynn base
+  dagger_cut_steps: 60           # stage2_dagger_noisy_agg_cut: every recorded episode cut after this many steps
   rynn_episodes: 10              # per task: init states 40-49, the ladder's 100 held-out episodes
   ablation_episodes: 10          # per task: the ablations' evaluations on init states 40-49, 100 episodes
   stage3_suite: object           # stage 3's held-out suite: only the adapter tunes on its trajectories
@@ -221,8 +222,18 @@ stages:
           "data_dir={out}/stage2_dagger_noisy", "data.suite={suite}", "data.episodes={train_episodes}",
           "train.steps={stage2_steps}", "data.driver=noisy-expert", "data.aggregate=true"]
     outputs: ["{out}/stage2_dagger_noisy_agg/refiner"]
+  # The union with every episode cut after {dagger_cut_steps} steps (data.max_steps; the expert's own take 33 on
+  # average): the driven steps are then the approach and the first grasp, not a failure's aftermath:
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dagger_noisy_agg_cut,eval_ablation_stage2_dagger_noisy_agg_cut
+  - name: stage2_dagger_noisy_agg_cut
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dagger_noisy_agg_cut", "init_from={out}/stage1/refiner",
+          "data.suite={suite}", "data.episodes={train_episodes}", "train.steps={stage2_steps}",
+          "data.driver=noisy-expert", "data.aggregate=true", "data.max_steps={dagger_cut_steps}"]
+    outputs: ["{out}/stage2_dagger_noisy_agg_cut/refiner"]
   - name: "eval_ablation_{run}"
-    foreach: [{run: [stage2_dagger_noisy, stage2_dagger_noisy_nogate, stage2_dagger_noisy_agg]}]
+    foreach: [{run: [stage2_dagger_noisy, stage2_dagger_noisy_nogate, stage2_dagger_noisy_agg,
+                     stage2_dagger_noisy_agg_cut]}]
     run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
           --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
           --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]

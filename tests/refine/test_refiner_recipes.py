@@ -56,6 +56,10 @@ def test_the_noisy_expert_dagger_stages_are_stage_2_driven_by_the_noisy_expert()
     assert _differences(dagger, to_dict(agg)) == ["data.aggregate", "data_dir", "out"] and agg.data.aggregate
     assert [d.key() for d in agg.data.recordings()] == [_recipe("stage2_dagger_noisy").data.key(),
                                                         _recipe("stage2").data.key()]  # the driven and stage 2's
+    cut = _recipe("stage2_dagger_noisy_agg_cut")
+    assert _differences(to_dict(agg), to_dict(cut)) == ["data.max_steps", "data_dir", "out"]
+    assert cut.data.max_steps == PIPELINE.vars["dagger_cut_steps"]
+    assert cut.data.recordings()[1].max_steps == cut.data.max_steps  # both recordings are cut
 
 
 def test_the_ablation_without_stage_1_builds_the_model_stage_1_would_have_given():
@@ -75,7 +79,7 @@ def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the
         assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
     assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
     evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
-    assert len(evals) == 10  # the bare base, the six ablations and the three DAgger refiners below
+    assert len(evals) == 11  # the bare base, the six ablations and the four DAgger refiners below
     bare = evals.pop("eval_ablation_noisy_expert")
     for name, argv in evals.items():
         run = name.removeprefix("eval_ablation_")
