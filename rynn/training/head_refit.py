@@ -9,8 +9,8 @@ Here the backbone runs once, without gradients, over every policy sample of the 
 splits (the checkpoint's `train_config.json` names the datasets, caches and split seed). Its prompt hidden states
 are kept in fp16 and only the head trains on them, with the L1 of the main loss, AdamW and a cosine schedule from
 the trained head's weights. `extra_datasets` adds every policy sample of other datasets (a DAgger recording of the
-policy's own states) to the training split; the held-out split stays the run's. The backbone, the LM head and the tokenizers are unchanged, so the discrete head of the
-output folder is the checkpoint's.
+policy's own states) to the training split; the held-out split stays the run's. The backbone, the LM head and the
+tokenizers are unchanged, so the discrete head of the output folder is the checkpoint's.
 
 The output is the checkpoint folder (without its training state) with the refit head's weights and
 `head_refit.json` (the source, the settings, the held-out L1 before and after). The data order is a pure function

@@ -8,6 +8,7 @@ import numpy as np
 import torch
 
 from fixtures.benchmark_scripts import load_benchmark
+from fixtures.rynn_checkpoint import one_torch_thread, tiny_checkpoint  # noqa: F401 - fixtures
 from fixtures.rynn_data import synthetic_dataset, synthetic_source  # noqa: F401 - fixtures
 from rynn.constants import GRIPPER
 
@@ -71,3 +72,20 @@ def test_the_two_learned_probes_beat_the_mean_on_a_place_they_can_see():
     cnn = (locate_probe.cnn(x[:400], y[:400], x[400:], steps=300, seed=0, views=2) - y[400:]).abs().mean()
     mlp = (locate_probe.mlp(x[:400], y[:400], x[400:], steps=300, seed=0) - y[400:]).abs().mean()
     assert cnn < 0.5 * mean_error and mlp < 0.8 * mean_error, (cnn, mlp, mean_error)
+
+
+def test_features_are_the_pixels_the_image_tokens_and_the_backbone_states_of_each_frame(tiny_checkpoint,  # noqa: F811
+                                                                                     synthetic_source):  # noqa: F811
+    from rynn.policy import RynnPolicy
+
+    src, frames = synthetic_source, [0, 5, 13]
+    feats = locate_probe.features(str(tiny_checkpoint), src, frames)
+    model = RynnPolicy.from_pretrained(tiny_checkpoint, mode="continuous").model
+    d = model.config.backbone.hidden_size
+    assert {k: v.shape[0] for k, v in feats.items()} == dict.fromkeys(locate_probe.INPUTS, 3)
+    size = src.frames(src.views[0], np.array([0]))[0].size
+    assert feats["pixels"].shape[1] == len(src.views) * size and feats["pixels"].max() <= 1.0
+    tokens = feats["codes"].shape[1] // d
+    assert feats["codes"].shape[1] == tokens * d == feats["backbone"].shape[1] and tokens > 0
+    assert feats["prompt"].shape[1] % d == 0 and feats["prompt"].shape[1] > feats["backbone"].shape[1]
+    assert not np.allclose(feats["backbone"][0], feats["backbone"][2])  # other frames, other states

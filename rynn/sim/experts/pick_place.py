@@ -107,7 +107,7 @@ def pick_place(world: World, obj: str, dest: str, mode: str, corrective: bool = 
     def approach_z(w: World) -> float:
         if not corrective:
             return zt
-        return float(np.clip(w.eef_pos[2], grasp_pos(w)[2] + CORRECTIVE_CLEARANCE, max(zt, grasp_pos(w)[2])))
+        return float(min(zt, max(w.eef_pos[2], grasp_pos(w)[2] + CORRECTIVE_CLEARANCE)))
 
     phases = [
         Phase("approach", lambda w: Target([*w.pos(obj)[:2], approach_z(w)], grasp_yaw(w), OPEN, tol=0.025)),
