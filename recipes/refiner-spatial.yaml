@@ -238,3 +238,44 @@ stages:
           --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
           --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
     outputs: ["{out}/eval/ablation_{run}/results.json"]
+  # The data-and-steps lever without the gate, on the ablations' 100 episodes: stage2_long (300 trajectories, 3000
+  # steps) as it is and with gamma = 1 (the best ablation, stage2_nogate's lever):
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_long,stage2_long_nogate,eval_ablation_stage2_long,eval_ablation_stage2_long_nogate
+  - name: stage2_long_nogate
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_long_nogate", "init_from={out}/stage1/refiner",
+          "data_dir={out}/stage2_long", "data.suite={suite}", "data.episodes={long_episodes}",
+          "train.steps={stage2_long_steps}", "model.use_gate=false"]
+    outputs: ["{out}/stage2_long_nogate/refiner"]
+  - name: "eval_ablation_{run}"
+    foreach: [{run: [stage2_long, stage2_long_nogate]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
+          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
+    outputs: ["{out}/eval/ablation_{run}/results.json"]
+  # The driver's executed actions as the nominal chunks of its own steps (data.nominal_executed; half of the driven
+  # steps' chunks, the other half synthetic): the noisy expert's real errors on the states they led to, as the seed's
+  # real base predictions. The recording keeps them (`executed`), so it is made again in its own folder. Alone, and
+  # in DAgger's union with the expert's own episodes (their chunks all synthetic):
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dagger_noisy_exec,eval_ablation_stage2_dagger_noisy_exec
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dagger_noisy_agg_exec,eval_ablation_stage2_dagger_noisy_agg_exec
+  - name: stage2_dagger_noisy_exec
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dagger_noisy_exec", "init_from={out}/stage1/refiner",
+          "data_dir={out}/stage2_dagger_noisy_exec", "data.suite={suite}", "data.episodes={train_episodes}",
+          "train.steps={stage2_steps}", "data.driver=noisy-expert", "data.nominal_executed=true",
+          "data.base_fraction=0.5"]
+    outputs: ["{out}/stage2_dagger_noisy_exec/refiner"]
+  - name: stage2_dagger_noisy_agg_exec
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dagger_noisy_agg_exec", "init_from={out}/stage1/refiner",
+          "data_dir={out}/stage2_dagger_noisy_exec", "data.suite={suite}", "data.episodes={train_episodes}",
+          "train.steps={stage2_steps}", "data.driver=noisy-expert", "data.nominal_executed=true",
+          "data.base_fraction=0.5", "data.aggregate=true"]
+    outputs: ["{out}/stage2_dagger_noisy_agg_exec/refiner"]
+  - name: "eval_ablation_{run}"
+    foreach: [{run: [stage2_dagger_noisy_exec, stage2_dagger_noisy_agg_exec]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
+          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
+    outputs: ["{out}/eval/ablation_{run}/results.json"]

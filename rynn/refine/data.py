@@ -12,7 +12,10 @@ With `data.driver` set (a rynn-eval `--policy` spec), that policy acts during th
 shadows it: at every step the expert says what it would do from the state the driver reached (as
 benchmarks/shadow_expert.py asks it), and that is the step's label (DAgger's data). The recorded states are then
 the driver's own, with its own errors, where expert-driven recordings hold only the expert's states; with the same
-policy as `data.base_policy`, the base's nominal chunks are its own actions on its own states.
+policy as `data.base_policy`, the base's nominal chunks are its own actions on its own states. A driven recording
+also keeps the driver's executed action at every step (`executed`); with `data.nominal_executed` those are the
+nominal chunks of a `base_fraction` of the driven steps (the seed's real predictions of the base, which a sim-only
+base such as the noisy expert gives only while it drives).
 """
 
 from __future__ import annotations
@@ -37,7 +40,8 @@ from rynn.refine.errors import ActionErrorConfig, ActionErrors, perturb_window
 
 log = logging.getLogger(__name__)
 NO_REGION = -1  # region-id padding: a query with no named entity behind it gets no region loss
-NOT_RECORDED = ("errors", "base_policy", "base_options", "base_fraction", "aggregate")  # outside RefinerDataConfig.key
+NOT_RECORDED = ("errors", "base_policy", "base_options", "base_fraction", "aggregate", "nominal_executed")  # outside RefinerDataConfig.key
+EXECUTED = "executed"  # a driven recording's per-step driver action (N, A)
 DRIVER_KEYS = ("driver", "driver_options")  # in the key only when a driver is set (older recordings keep theirs)
 
 
@@ -60,6 +64,7 @@ class RefinerDataConfig:
     driver: str | None = None  # a rynn-eval --policy spec that acts while the expert labels (DAgger); None: expert
     driver_options: dict = field(default_factory=dict)  # the driver's loader options (mode, PolicyConfig fields)
     aggregate: bool = False  # with a driver: train on the expert's own episodes too (DAgger's union of the two)
+    nominal_executed: bool = False  # with a driver: its executed actions are the nominal chunks of its own steps
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
@@ -72,6 +77,12 @@ class RefinerDataConfig:
             raise ConfigError(f"data.base_fraction must be in [0, 1], got {self.base_fraction}")
         if self.aggregate and self.driver is None:
             raise ConfigError("data.aggregate joins the expert's episodes to a driver's: set data.driver too")
+        if self.nominal_executed and self.driver is None:
+            raise ConfigError("data.nominal_executed takes nominal chunks from a driver's executed actions: set "
+                              "data.driver too")
+        if self.nominal_executed and self.base_policy is not None:
+            raise ConfigError(f"data.nominal_executed and data.base_policy={self.base_policy!r} are two sources of "
+                              "base chunks: set one")
 
     def key(self) -> str:
         """A short hash of everything that changes the recorded episodes (the nominal sources do not)."""
@@ -84,7 +95,7 @@ class RefinerDataConfig:
         episodes (its key is the one a config without a driver has, so a stage that recorded it is reused)."""
         if not self.aggregate:
             return [self]
-        return [self, replace(self, driver=None, driver_options={}, aggregate=False)]
+        return [self, replace(self, driver=None, driver_options={}, aggregate=False, nominal_executed=False)]
 
 
 def _record_episode(env, init_state: int, max_steps: int | None, region_queries: int,
@@ -99,7 +110,8 @@ def _record_episode(env, init_state: int, max_steps: int | None, region_queries:
     if driver is not None:
         seed_policy(driver, init_state)
         driver.reset()
-    steps: dict[str, list] = {k: [] for k in ("images", "depth", "seg", "state", "action")}
+    keys = ("images", "depth", "seg", "state", "action") + (() if driver is None else (EXECUTED,))
+    steps: dict[str, list] = {k: [] for k in keys}
     done = False
     while not done and (max_steps is None or len(steps["action"]) < max_steps):
         action = expert.select_action(obs)
@@ -114,6 +126,8 @@ def _record_episode(env, init_state: int, max_steps: int | None, region_queries:
         steps["seg"].append(np.stack([obs[f"{v}_segmentation"] for v in VIEWS]).astype(np.uint8))
         steps["state"].append(obs["state"][:8])
         steps["action"].append(action)
+        if driver is not None:
+            steps[EXECUTED].append(executed)
         obs, _, terminated, truncated, _ = env.step(executed)
         done = terminated or truncated
     named = list(dict.fromkeys(a for p in inner.task_spec.goal for a in p.args))[:region_queries]
@@ -157,7 +171,7 @@ def record(config: RefinerDataConfig, region_queries: int, path: Path, progress:
                 bar.update(1)
             env.close()
     lengths = np.asarray([len(e["action"]) for e in episodes])
-    arrays = {k: np.concatenate([e[k] for e in episodes]) for k in ("images", "depth", "seg", "state", "action")}
+    arrays = {k: np.concatenate([e[k] for e in episodes]) for k in episodes[0] if k != "regions"}
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")  # per process: runs sharing a data_dir may race
     np.savez_compressed(tmp, lengths=lengths, texts=np.asarray(texts), regions=np.stack([e["regions"] for e in episodes]),
@@ -167,11 +181,28 @@ def record(config: RefinerDataConfig, region_queries: int, path: Path, progress:
     return path
 
 
+def executed_nominals(configs: Sequence[RefinerDataConfig], paths: Sequence[Path]) -> np.ndarray:
+    """The driven recordings' executed actions (N, A) over `paths` in turn, NaN on an undriven recording's steps."""
+    out = []
+    for config, path in zip(configs, paths, strict=True):
+        with np.load(path) as f:
+            if config.driver is None:
+                out.append(np.full(f["action"].shape, np.nan, np.float32))
+            elif EXECUTED in f.files:
+                out.append(f[EXECUTED].astype(np.float32))
+            else:
+                raise ValueError(f"{path} was recorded with driver {config.driver!r} before recordings kept the "
+                                 f"driver's executed actions ({EXECUTED!r}); delete it to record it again")
+    return np.concatenate(out)
+
+
 class RefinerData:
     """The recorded episodes in memory, and batches for each stage (numpy, drawn from a passed-in generator).
 
-    `base`: a base policy's nominal at every step (rynn.refine.base_chunks.base_predictions), (N, K, A) for
-    chunk_anchor 'start', (N, A) for 'end'; chunk_batch takes a `base_fraction` of its nominal chunks from it.
+    `base`: a base policy's nominal at every step (rynn.refine.base_chunks.base_predictions, or a driver's executed
+    actions, `executed_nominals`), (N, K, A) for chunk_anchor 'start', (N, A) for 'end'; chunk_batch takes a
+    `base_fraction` of its nominal chunks from it. Steps whose base is NaN (an expert-driven part of a DAgger union)
+    always get synthetic ones.
     """
 
     def __init__(self, path: Path | Sequence[Path], config: RefinerConfig, base: np.ndarray | None = None,
@@ -182,7 +213,8 @@ class RefinerData:
                 parts.append({k: f[k] for k in f.files})
         if not parts:
             raise ValueError("RefinerData needs at least one recording")
-        self.arrays = {k: np.concatenate([a[k] for a in parts]) for k in parts[0]}
+        common = [k for k in parts[0] if all(k in a for a in parts)]  # a driven part's `executed` is read apart
+        self.arrays = {k: np.concatenate([a[k] for a in parts]) for k in common}
         self.config = config
         lengths = self.arrays["lengths"]
         self.starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
@@ -240,9 +272,10 @@ class RefinerData:
             index = np.clip(step - start + offsets, 0, length - 1)  # (K,), the episode's edges repeated
             expert.append(actions[index])
             if self.base is not None:
-                from_base.append(rng.random() < self.base_fraction)
+                window = self.base[step] if c.chunk_anchor == "start" else self.base[start + index]
+                from_base.append(rng.random() < self.base_fraction and bool(np.isfinite(window).all()))
                 if from_base[-1]:
-                    nominal.append(self.base[step] if c.chunk_anchor == "start" else self.base[start + index])
+                    nominal.append(window)
                     continue
             if rng.random() < errors.clean_prob:
                 nominal.append(actions[index].copy())

@@ -7,7 +7,8 @@
   (rynn.refine.errors) and, with `data.base_policy` set, for a `data.base_fraction` of them, the base policy's own
   predictions on the recorded states (rynn.refine.base_chunks, computed once and cached beside the data); the loss
   is Eq. 6. With `data.driver` the recording is DAgger's (rynn.refine.data), and with `data.aggregate` the expert's
-  own recording of the same episodes joins it: DAgger trains on the union of the two.
+  own recording of the same episodes joins it: DAgger trains on the union of the two. With `data.nominal_executed`
+  the driver's executed actions are the nominal chunks of a `data.base_fraction` of its own steps.
 - Stage 3, adapter only: everything but the benchmark adapter's MLPs is frozen, trained on the action loss alone,
   on another suite's trajectories.
 
@@ -32,7 +33,7 @@ from rynn.config import ConfigError, apply_overrides, from_dict, load_yaml, save
 from rynn.refine.adapter import view_adapter
 from rynn.refine.base_chunks import Resolver, base_predictions
 from rynn.refine.config import RefinerConfig
-from rynn.refine.data import RefinerData, RefinerDataConfig, record
+from rynn.refine.data import RefinerData, RefinerDataConfig, executed_nominals, record
 from rynn.refine.encoder import encode_text
 from rynn.refine.losses import action_loss, depth_loss, region_loss, stage2_loss
 from rynn.refine.model import Refiner, is_refiner_folder, load_refiner, save_refiner
@@ -179,6 +180,11 @@ def train(recipe: RefinerRecipe, progress: bool = True, resolve_base: Resolver |
             base = np.concatenate([base_predictions(path, recipe.data.base_policy, recipe.data.base_options, c,
                                                     progress and acc.is_main_process, resolve=resolve_base)
                                    for path in paths])
+    if recipe.stage != 1 and recipe.data.nominal_executed:
+        if c.chunk_anchor != "end":
+            raise ConfigError("data.nominal_executed gives one executed action a step, the nominal windows of "
+                              f"chunk_anchor 'end'; the refiner's chunk_anchor is {c.chunk_anchor!r}")
+        base = executed_nominals(recipe.data.recordings(), paths)
     data = RefinerData(paths, c, base, recipe.data.base_fraction)
     params = set_trainable(model, recipe.stage)
     optimizer = torch.optim.AdamW(params, lr=recipe.train.lr, weight_decay=recipe.train.weight_decay)

@@ -58,3 +58,46 @@ def test_aggregate_trains_on_the_driver_s_and_the_expert_s_episodes_together(tmp
     assert list(data.starts) == [0, len(parts[0])]  # the second recording's episodes follow the first's
     with pytest.raises(ConfigError, match="data.aggregate joins the expert's episodes to a driver's"):
         RefinerDataConfig(aggregate=True)
+
+
+def test_the_driver_s_executed_actions_are_the_nominal_chunks_of_its_own_steps(tmp_path, tiny_config):
+    from rynn.refine.data import EXECUTED, RefinerData, executed_nominals
+
+    q = tiny_config.region_queries
+    config = RefinerDataConfig(tasks=(0,), episodes=1, max_steps=STEPS, image_size=32, driver="noisy-expert",
+                               aggregate=True, nominal_executed=True)
+    assert config.key() == RefinerDataConfig(**{**config.__dict__, "nominal_executed": False}).key()
+    paths = [record(c, q, tmp_path / f"{i}.npz", progress=False, resolve=resolve_policy)
+             for i, c in enumerate(config.recordings())]
+    with np.load(paths[0]) as driven, np.load(paths[1]) as expert:
+        assert EXECUTED not in expert.files
+        executed, labels = driven[EXECUTED], driven["action"]
+    assert executed.shape == labels.shape and not np.allclose(executed, labels)  # the noisy expert's own errors
+    base = executed_nominals(config.recordings(), paths)
+    assert np.array_equal(base[:STEPS], executed) and np.isnan(base[STEPS:]).all()
+    data = RefinerData(paths, tiny_config, base, base_fraction=1.0)
+    assert EXECUTED not in data.arrays  # read apart, as the base
+    batch = data.chunk_batch(np.random.default_rng(0), 64, config.errors)
+    steps = np.random.default_rng(0).integers(0, len(data), 64)  # chunk_batch's first draw: the batch's steps
+    assert np.array_equal(batch["from_base"], steps < STEPS)  # the driven steps, and never the expert's
+    k = tiny_config.chunk_size
+    for row in np.flatnonzero(batch["from_base"]):
+        window = np.clip(steps[row] - np.arange(k)[::-1], 0, STEPS - 1)  # the last K steps, the first repeated
+        assert np.array_equal(batch["nominal"][row], executed[window])
+        assert np.array_equal(batch["expert"][row], labels[window])
+
+
+def test_executed_nominals_needs_a_driver_and_a_recording_that_kept_them(tmp_path, tiny_config):
+    from rynn.refine.data import executed_nominals
+
+    with pytest.raises(ConfigError, match="data.nominal_executed takes nominal chunks from a driver's"):
+        RefinerDataConfig(nominal_executed=True)
+    with pytest.raises(ConfigError, match="two sources of base chunks"):
+        RefinerDataConfig(driver="noop", nominal_executed=True, base_policy="expert")
+    driven = RefinerDataConfig(tasks=(0,), episodes=1, max_steps=2, image_size=32, driver="noop")
+    path = record(driven, tiny_config.region_queries, tmp_path / "d.npz", progress=False, resolve=resolve_policy)
+    with np.load(path) as f:
+        arrays = {k: f[k] for k in f.files if k != "executed"}
+    np.savez(tmp_path / "old.npz", **arrays)  # a driven recording from before they were kept
+    with pytest.raises(ValueError, match="old.npz was recorded with driver 'noop' before"):
+        executed_nominals([driven], [tmp_path / "old.npz"])

@@ -60,6 +60,20 @@ def test_the_noisy_expert_dagger_stages_are_stage_2_driven_by_the_noisy_expert()
     assert _differences(to_dict(agg), to_dict(cut)) == ["data.max_steps", "data_dir", "out"]
     assert cut.data.max_steps == PIPELINE.vars["dagger_cut_steps"]
     assert cut.data.recordings()[1].max_steps == cut.data.max_steps  # both recordings are cut
+    executed = _recipe("stage2_dagger_noisy_exec")
+    assert _differences(dagger, to_dict(executed)) == ["data.nominal_executed", "data_dir", "out"]
+    assert executed.data.nominal_executed and executed.data.base_fraction == 0.5
+    assert executed.data.key() == _recipe("stage2_dagger_noisy").data.key()  # the same episodes, recorded again
+    assert executed.data_dir != _recipe("stage2_dagger_noisy").out  # ... in its own folder, with the executed actions
+    agg_executed = _recipe("stage2_dagger_noisy_agg_exec")
+    assert _differences(to_dict(executed), to_dict(agg_executed)) == ["data.aggregate", "out"]
+    assert agg_executed.data_dir == executed.data_dir  # one recording with the executed actions
+
+
+def test_the_long_refiner_without_the_gate_is_stage2_long_changed_in_its_lever_only():
+    long, nogate = _recipe("stage2_long"), _recipe("stage2_long_nogate")
+    assert _differences(to_dict(long), to_dict(nogate)) == ["data_dir", "model.use_gate", "out"]
+    assert nogate.data_dir == long.out and long.data.episodes == 30 and long.train.steps == 3000
 
 
 def test_the_ablation_without_stage_1_builds_the_model_stage_1_would_have_given():
@@ -79,7 +93,7 @@ def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the
         assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
     assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
     evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
-    assert len(evals) == 11  # the bare base, the six ablations and the four DAgger refiners below
+    assert len(evals) == 15  # the bare base, the six ablations, the six DAgger refiners below and the two long ones
     bare = evals.pop("eval_ablation_noisy_expert")
     for name, argv in evals.items():
         run = name.removeprefix("eval_ablation_")
