@@ -406,6 +406,31 @@ stages:
           --workers, "{workers}", --object-state, --out, "{out}/data/{suite}_objects50"]
     resume: [--resume]
     outputs: ["{out}/data/{suite}_objects50"]
+  # Section 17, DAgger with labels read from the state (rynn-record --driver-labels state,
+  # rynn/sim/experts/state_labels.py): the scripted expert, plan or corrective, keeps its phase in memory, so where
+  # the policy grasped the block by itself it labels an open gripper (75% of record_dagger's held-block frames). The
+  # state labeller carries a held block. The same driven states as record_dagger's; the one lever against
+  # small_dart_xyz_short_dagger_corrective:
+  #   rynn-pipeline recipes/ladder.yaml --only record_dagger_state vars.workers=2
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only refit_small_dart_xyz_short_dagger_state
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_short_dagger_state_continuous vars.workers=2
+  - name: record_dagger_state
+    run: [rynn-record, --suite, "{suite}", --tasks, "{tasks}", --episodes-per-task, "{dagger_episodes}",
+          --image-size, "{image_size}", --workers, "{workers}", --driver, "{out}/small_dart_xyz_short_refit_full",
+          --driver-mode, continuous, --driver-labels, state, --out, "{out}/data/{suite}_dagger_state"]
+    resume: [--resume]
+    outputs: ["{out}/data/{suite}_dagger_state"]
+  - name: refit_small_dart_xyz_short_dagger_state
+    run: [rynn-refit-head, "{out}/small_dart_xyz_short/checkpoints/last", --out,
+          "{out}/small_dart_xyz_short_dagger_state", --steps, "{refit_steps}", --extra-datasets,
+          "{out}/data/{suite}_dagger_state"]
+    outputs: ["{out}/small_dart_xyz_short_dagger_state/head_refit.json"]
+  - name: eval_small_dart_xyz_short_dagger_state_continuous
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_short_dagger_state", --mode, continuous, --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out,
+          "{out}/eval/small_dart_xyz_short_dagger_state_continuous"]
+    outputs: ["{out}/eval/small_dart_xyz_short_dagger_state_continuous/results.json"]
   - name: results
     builtin: results
     args:

@@ -41,12 +41,14 @@ ExpertFactory = Callable[[Any], Any]  # picklable env -> expert with reset() and
 DriverFactory = Callable[[Any], Any]  # picklable env -> policy (rynn.eval.policies.resolve_policy gives one)
 
 
-def scripted_expert(env: Any, corrective: bool = False) -> Any:
-    """The default expert factory: the suite's scripted expert (imported in the worker, after MUJOCO_GL is set);
-    `corrective` for a driven recording's `driver_labels` corrective."""
+def scripted_expert(env: Any, labels: str = "plan") -> Any:
+    """The default expert factory: the suite's scripted expert (imported in the worker, after MUJOCO_GL is set), or
+    a driven recording's labeller (`driver_labels`): `corrective` (make_expert's corrective approach) or `state`
+    (rynn.sim.experts.state_labels, the phase read from the state)."""
     from rynn.sim.experts import make_expert
+    from rynn.sim.experts.state_labels import StateLabeller
 
-    return make_expert(env, corrective)
+    return StateLabeller(env) if labels == "state" else make_expert(env, labels == "corrective")
 
 log = logging.getLogger(__name__)
 
@@ -291,7 +293,7 @@ def record(
         raise ValueError(f"--perturb needs an env factory that applies {perturbation}, got {env_factory!r}")
     env_factory = env_factory or SimEnvFactory(config.image_size, object_state=config.object_state,
                                                perturbation=perturbation)
-    expert_factory = expert_factory or partial(scripted_expert, corrective=config.driver_labels == "corrective")
+    expert_factory = expert_factory or partial(scripted_expert, labels=config.driver_labels)
     runner = DemoRunner(env_factory, expert_factory, config.seed, config.noise, driver_factory)
     dataset, progress = _open_dataset(config)
     items = [(s, t, i) for s, tasks in plan.items() for t in tasks for i in range(config.episodes_per_task)

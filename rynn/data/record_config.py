@@ -19,7 +19,7 @@ from rynn.constants import DEFAULT_IMAGE_SIZE, GRIPPER, MOTION_DIMS, STATE_DIM
 RESUME_KEYS = ("suite", "image_size", "videos", "seed", "repo_id", "action_noise", "action_noise_dims",
                "object_state", "perturbation")
 DRIVER_KEYS = ("driver", "driver_mode", "driver_labels")  # in the identity only when a driver is set
-DRIVER_LABELS = ("plan", "corrective")
+DRIVER_LABELS = ("plan", "corrective", "state")
 # DART noise goes on the translation by default: noise on the rotation too tilted the gripper at every step, and the
 # expert then spent three quarters of its frames straightening it (docs/RESULTS.md, section 5)
 TRANSLATION_DIMS = (0, 1, 2)
@@ -68,7 +68,9 @@ class RecordConfig:
     driver_mode: str = option("", help="the driver's --mode (continuous | discrete) when it is a checkpoint")
     driver_labels: str = option("plan", help="the expert's labels on the driver's states: plan (its own path, which "
                                              "rises to its travel height before every approach) | corrective (the "
-                                             "approach moves sideways from where the gripper is)")
+                                             "approach moves sideways from where the gripper is) | state (the "
+                                             "pick-and-place phase read from the state, not remembered: a block the "
+                                             "driver grasped is carried)")
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)

@@ -199,6 +199,13 @@ def test_ladder_rungs_differ_in_their_lever():
     assert sorted(set(refit) ^ {p.fill(a) for a in dagger.run}) == [
         "runs/ladder/data/spatial_dagger", "runs/ladder/data/spatial_dagger_corrective",
         "runs/ladder/small_dart_xyz_short_dagger", "runs/ladder/small_dart_xyz_short_dagger_corrective"]
+    state = [p.fill(a) for a in next(s for s in p.stages if s.name == "record_dagger_state").run]
+    assert sorted(set(state) ^ set(corrective)) == [  # the labels only, against the corrective ones
+        "corrective", "runs/ladder/data/spatial_dagger_corrective", "runs/ladder/data/spatial_dagger_state", "state"]
+    refit_state = [p.fill(a) for a in next(s for s in p.stages if s.name == "refit_small_dart_xyz_short_dagger_state").run]
+    assert sorted(set(refit_state) ^ set(refit)) == [
+        "runs/ladder/data/spatial_dagger_corrective", "runs/ladder/data/spatial_dagger_state",
+        "runs/ladder/small_dart_xyz_short_dagger_corrective", "runs/ladder/small_dart_xyz_short_dagger_state"]
     assert p.stages[-1].builtin == "results"
 
 

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import rynn.sim as rs
+from rynn.constants import GRIPPER, GRIPPER_OPEN
 from rynn.sim.experts import make_expert
 from rynn.sim.experts.rollout import run_expert
 
@@ -64,4 +65,48 @@ def test_the_corrective_expert_approaches_from_below_without_the_travel_height_d
     plan, corrective = make_expert(env).select_action(obs), make_expert(env, corrective=True).select_action(obs)
     assert plan[2] > corrective[2] + 0.1
     assert np.linalg.norm(corrective[:2]) > np.linalg.norm(plan[:2]) + 0.1
+    env.close()
+
+
+def test_the_state_labeller_solves_the_task_and_follows_the_demos_expert():
+    """StateLabeller acting alone solves a spatial task; on the demos' expert's own path it gives the same gripper
+    command at nearly every step and the same motion at most."""
+    from rynn.sim.experts.state_labels import StateLabeller
+
+    env = rs.make_env("spatial", 3, image_size=16)
+    obs, _ = env.reset(seed=0, options={"init_state": 0})
+    labeller, terminated, steps = StateLabeller(env), False, 0
+    while not terminated and steps < 120:
+        obs, _, terminated, _, _ = env.step(labeller.select_action(obs))
+        steps += 1
+    assert terminated  # the goal holds
+    obs, _ = env.reset(seed=0, options={"init_state": 0})
+    expert, same_grip, same_motion, terminated = make_expert(env), [], [], False
+    while not terminated:
+        a, b = expert.select_action(obs), labeller.select_action(obs)
+        same_grip.append(a[GRIPPER] == b[GRIPPER])
+        same_motion.append(np.abs(a[:3] - b[:3]).max() < 0.05)
+        obs, _, terminated, _, _ = env.step(a)
+    assert np.mean(same_grip) >= 0.9 and np.mean(same_motion) >= 0.8, (np.mean(same_grip), np.mean(same_motion))
+    env.close()
+
+
+def test_the_state_labeller_carries_a_block_the_driver_grasped_where_the_plan_lets_go():
+    """From a state where the fingers hold the block (reached by the expert, then asked afresh, as a DAgger
+    labeller is asked of a driver that grasped by itself) the plan's expert, in its approach, says open; the state
+    labeller says closed and lifts."""
+    from rynn.sim.experts.state_labels import StateLabeller
+
+    env = rs.make_env("spatial", 3, image_size=16)
+    obs, _ = env.reset(seed=0, options={"init_state": 0})
+    expert, world = make_expert(env), env.unwrapped.world
+    obj = world.task.goal[0].args[0]
+    for _ in range(100):
+        obs, *_ = env.step(expert.select_action(obs))
+        if world.touching_fingers(obj) == 2:
+            break
+    assert world.touching_fingers(obj) == 2
+    fresh, state = make_expert(env).select_action(obs), StateLabeller(env).select_action(obs)
+    assert fresh[GRIPPER] == GRIPPER_OPEN  # the plan starts over: open and approach
+    assert state[GRIPPER] != GRIPPER_OPEN and state[2] > 0.2  # held: closed, and up
     env.close()
