@@ -9,7 +9,8 @@ Here the backbone runs once, without gradients, over every policy sample of the 
 splits (the checkpoint's `train_config.json` names the datasets, caches and split seed). Its prompt hidden states
 are kept in fp16 and only the head trains on them, with the L1 of the main loss, AdamW and a cosine schedule from
 the trained head's weights. `extra_datasets` adds every policy sample of other datasets (a DAgger recording of the
-policy's own states) to the training split; the held-out split stays the run's. The backbone, the LM head and the
+policy's own states) to the training split, or with `extra_first_frames` only the first frames of each of their
+episodes; the held-out split stays the run's. The backbone, the LM head and the
 tokenizers are unchanged, so the discrete head of the output folder is the checkpoint's.
 
 The output is the checkpoint folder (without its training state) with the refit head's weights and
@@ -64,11 +65,19 @@ class HeadRefitConfig:
     extra_datasets: str = option("", help="comma-separated LeRobot datasets (e.g. a rynn-record --driver recording) "
                                           "whose every policy sample joins the training split, tokenised into the "
                                           "run's cache_dir; the held-out split stays the run's")
+    extra_first_frames: int = option(0, help="of the extra datasets, keep only the samples of each episode's first "
+                                             "N frames (a driven episode's approach and first grasp, not the "
+                                             "retries after a failed one); 0: every frame")
 
     def __post_init__(self) -> None:
         for name in ("steps", "batch_size", "eval_every", "save_every", "feature_batch"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"head refit: {name} must be > 0, got {getattr(self, name)}")
+        if self.extra_first_frames < 0:
+            raise ValueError(f"head refit: extra_first_frames must be >= 0 (0: every frame), got "
+                             f"{self.extra_first_frames}")
+        if self.extra_first_frames and not self.extra_datasets:
+            raise ValueError("head refit: extra_first_frames cuts the extra datasets' episodes; set extra_datasets")
         if self.lr <= 0 or not 0 <= self.min_lr_ratio <= 1:
             raise ValueError(f"head refit: lr must be > 0 and min_lr_ratio in [0, 1], got {self.lr}, "
                              f"{self.min_lr_ratio}")
@@ -106,6 +115,13 @@ def policy_items(dataset: Dataset, shifted: bool = False) -> list[tuple[Dataset,
     parts = getattr(dataset, "datasets", [dataset])
     keep = [~np.asarray(part.is_wm) & (shifted | (np.asarray(part.variant) == 0)) for part in parts]
     return [(part, int(i)) for part, k in zip(parts, keep) for i in np.flatnonzero(k)]
+
+
+def first_frames(items: Sequence[tuple[Dataset, int]], frames: int) -> list[tuple[Dataset, int]]:
+    """The items (see policy_items) whose frame is among the first `frames` of its episode; 0 keeps every one."""
+    if frames == 0:
+        return list(items)
+    return [(part, i) for part, i in items if part.rows[i] - part.ep_start[i] < frames]
 
 
 @torch.no_grad()
@@ -178,7 +194,7 @@ def refit_head(checkpoint: str | Path, out: str | Path, config: HeadRefitConfig 
     if extras:  # all of their episodes train (held_out_fraction 0), with the run's tokenizers and sample layout
         extra = build_training_data(replace(recipe.data, datasets=extras, held_out_fraction=0.0), model.config,
                                     recipe.train.seed, Accelerator(cpu=True))
-        items += policy_items(extra.train)
+        items += first_frames(policy_items(extra.train), cfg.extra_first_frames)
     train = prompt_features(model, items, data.collate, cfg.feature_batch, "train prompts", progress)
     held = prompt_features(model, policy_items(data.held_out), data.collate, cfg.feature_batch, "held-out prompts",
                            progress)

@@ -144,3 +144,24 @@ def test_extra_datasets_join_the_training_split_and_leave_the_held_out_one(check
     assert report["held_out_samples"] == base["held_out_samples"]
     assert report["held_out_l1_before"] == base["held_out_l1_before"]  # the same head on the same held-out split
     assert report["config"]["extra_datasets"] == str(extra)
+
+
+def test_first_frames_keeps_each_episode_s_first_frames(checkpoint: Path) -> None:
+    from accelerate import Accelerator
+
+    from rynn.runs import TRAIN_CONFIG_FILE
+    from rynn.training.data import build_training_data
+    from rynn.training.head_refit import first_frames, policy_items
+    from rynn.training.recipe import load_recipe
+
+    recipe = load_recipe(checkpoint / TRAIN_CONFIG_FILE)
+    model = RynnPolicy.from_pretrained(checkpoint).model
+    data = build_training_data(recipe.data, model.config, recipe.train.seed, Accelerator(cpu=True))
+    items = policy_items(data.train)
+    assert first_frames(items, 0) == items
+    kept = first_frames(items, 3)
+    frame = [int(part.rows[i] - part.ep_start[i]) for part, i in items]
+    assert 0 < len(kept) < len(items) and len(kept) == sum(f < 3 for f in frame)
+    assert all(part.rows[i] - part.ep_start[i] < 3 for part, i in kept)
+    with pytest.raises(ValueError, match="extra_first_frames cuts the extra datasets' episodes"):
+        HeadRefitConfig(extra_first_frames=3)
