@@ -279,3 +279,20 @@ stages:
           --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
           --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
     outputs: ["{out}/eval/ablation_{run}/results.json"]
+  # DAgger's next round (data.driver_refiner): the noisy expert acts through stage2_nogate's refiner (28 of 100), so
+  # the recorded states are the refined policy's own (a lift it slowed to nothing, say), labelled by the expert; in
+  # the union with the expert's own episodes, without the gate, from stage 1. The one lever against stage2_nogate:
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dagger_refined,eval_ablation_stage2_dagger_refined
+  - name: stage2_dagger_refined
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dagger_refined", "init_from={out}/stage1/refiner",
+          "data_dir={out}/stage2_dagger_refined", "data.suite={suite}", "data.episodes={train_episodes}",
+          "train.steps={stage2_steps}", "model.use_gate=false", "data.driver=noisy-expert",
+          "data.driver_refiner={out}/stage2_nogate/refiner", "data.aggregate=true"]
+    outputs: ["{out}/stage2_dagger_refined/refiner"]
+  - name: "eval_ablation_{run}"
+    foreach: [{run: [stage2_dagger_refined]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
+          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
+    outputs: ["{out}/eval/ablation_{run}/results.json"]

@@ -15,7 +15,8 @@ the driver's own, with its own errors, where expert-driven recordings hold only 
 policy as `data.base_policy`, the base's nominal chunks are its own actions on its own states. A driven recording
 also keeps the driver's executed action at every step (`executed`); with `data.nominal_executed` those are the
 nominal chunks of a `base_fraction` of the driven steps (the seed's real predictions of the base, which a sim-only
-base such as the noisy expert gives only while it drives).
+base such as the noisy expert gives only while it drives). With `data.driver_refiner` the driver acts through
+that refiner (RefinedPolicy), so the states are those of the refined policy: DAgger's next round.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ NO_REGION = -1  # region-id padding: a query with no named entity behind it gets
 NOT_RECORDED = ("errors", "base_policy", "base_options", "base_fraction", "aggregate", "nominal_executed")  # outside RefinerDataConfig.key
 EXECUTED = "executed"  # a driven recording's per-step driver action (N, A)
 DRIVER_KEYS = ("driver", "driver_options")  # in the key only when a driver is set (older recordings keep theirs)
+UNSET_UNKEYED = ("driver_refiner",)  # in the key only when set (older recordings keep theirs)
 
 
 @dataclass
@@ -65,6 +67,7 @@ class RefinerDataConfig:
     driver_options: dict = field(default_factory=dict)  # the driver's loader options (mode, PolicyConfig fields)
     aggregate: bool = False  # with a driver: train on the expert's own episodes too (DAgger's union of the two)
     nominal_executed: bool = False  # with a driver: its executed actions are the nominal chunks of its own steps
+    driver_refiner: str | None = None  # with a driver: a refiner folder downstream of it (DAgger's next round)
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
@@ -80,6 +83,11 @@ class RefinerDataConfig:
         if self.nominal_executed and self.driver is None:
             raise ConfigError("data.nominal_executed takes nominal chunks from a driver's executed actions: set "
                               "data.driver too")
+        if self.driver_refiner is not None and self.driver is None:
+            raise ConfigError(f"data.driver_refiner={self.driver_refiner!r} refines a driver: set data.driver too")
+        if self.driver_refiner is not None and self.nominal_executed:
+            raise ConfigError("data.nominal_executed with data.driver_refiner would take the refined actions as the "
+                              "nominal chunks, not the base's: set one")
         if self.nominal_executed and self.base_policy is not None:
             raise ConfigError(f"data.nominal_executed and data.base_policy={self.base_policy!r} are two sources of "
                               "base chunks: set one")
@@ -87,7 +95,8 @@ class RefinerDataConfig:
     def key(self) -> str:
         """A short hash of everything that changes the recorded episodes (the nominal sources do not)."""
         data = {k: v for k, v in to_dict(self).items()
-                if k not in NOT_RECORDED and (self.driver is not None or k not in DRIVER_KEYS)}
+                if k not in NOT_RECORDED and (self.driver is not None or k not in DRIVER_KEYS)
+                and not (k in UNSET_UNKEYED and v is None)}
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:12]
 
     def recordings(self) -> list[RefinerDataConfig]:
@@ -95,7 +104,8 @@ class RefinerDataConfig:
         episodes (its key is the one a config without a driver has, so a stage that recorded it is reused)."""
         if not self.aggregate:
             return [self]
-        return [self, replace(self, driver=None, driver_options={}, aggregate=False, nominal_executed=False)]
+        return [self, replace(self, driver=None, driver_options={}, aggregate=False, nominal_executed=False,
+                              driver_refiner=None)]
 
 
 def _record_episode(env, init_state: int, max_steps: int | None, region_queries: int,
@@ -151,6 +161,10 @@ def record(config: RefinerDataConfig, region_queries: int, path: Path, progress:
             raise ConfigError(f"data.driver={config.driver!r} needs a policy resolver: run `python -m "
                               "rynn.refine.train`, or pass resolve=rynn.eval.policies.resolve_policy")
         factory = resolve(config.driver, dict(config.driver_options))
+        if config.driver_refiner is not None:
+            from rynn.refine.policy import refined_factory
+
+            factory = refined_factory(factory, config.driver_refiner)
         trained = getattr(factory, "image_size", None)
         if trained is not None and trained != config.image_size:
             raise ConfigError(f"data.driver {config.driver!r} was trained on {trained} px renders, but "
@@ -158,7 +172,8 @@ def record(config: RefinerDataConfig, region_queries: int, path: Path, progress:
     suite = load_suite(config.suite)
     tasks = config.tasks if config.tasks is not None else tuple(range(len(suite.tasks)))
     episodes, texts = [], []
-    who = "" if config.driver is None else f" (driver {config.driver})"
+    who = "" if config.driver is None else f" (driver {config.driver}" + (
+        f", refined by {config.driver_refiner})" if config.driver_refiner else ")")
     with tqdm(total=len(tasks) * config.episodes, desc=f"recording {config.suite}{who}",
               disable=not progress) as bar:
         for task in tasks:

@@ -101,3 +101,30 @@ def test_executed_nominals_needs_a_driver_and_a_recording_that_kept_them(tmp_pat
     np.savez(tmp_path / "old.npz", **arrays)  # a driven recording from before they were kept
     with pytest.raises(ValueError, match="old.npz was recorded with driver 'noop' before"):
         executed_nominals([driven], [tmp_path / "old.npz"])
+
+
+def test_a_refined_driver_acts_through_its_refiner_and_keys_its_own_recording(tmp_path, tiny_config):
+    import torch
+
+    from rynn.refine.model import Refiner, save_refiner
+
+    plain = RefinerDataConfig(driver="noisy-expert")
+    refined = RefinerDataConfig(driver="noisy-expert", driver_refiner=str(tmp_path / "refiner"))
+    assert plain.key() == RefinerDataConfig(driver="noisy-expert", driver_refiner=None).key()  # older keys kept
+    assert refined.key() != plain.key()  # another driver, another recording
+    union = RefinerDataConfig(**{**refined.__dict__, "aggregate": True}).recordings()
+    assert union[1].driver is None and union[1].driver_refiner is None
+    with pytest.raises(ConfigError, match="refines a driver: set data.driver too"):
+        RefinerDataConfig(driver_refiner="r")
+    with pytest.raises(ConfigError, match="would take the refined actions as the nominal chunks"):
+        RefinerDataConfig(driver="noop", driver_refiner="r", nominal_executed=True)
+    model = Refiner(tiny_config)
+    with torch.no_grad():  # a refiner whose residual is its bound on x, whatever it sees
+        model.residual_head[1][-1].bias[0] = 10.0
+    save_refiner(model, tmp_path / "refiner")
+    q = tiny_config.region_queries
+    moved = _record(tmp_path, "moved", q, driver="noop", driver_refiner=str(tmp_path / "refiner"))
+    still = _record(tmp_path, "still", q, driver="noop")
+    assert np.abs(np.diff(still["state"][:, 0])).max() < 0.01  # the noop alone holds still
+    assert np.diff(moved["state"][:, 0]).min() > 0.001  # refined, it moves along +x every step
+    assert np.array_equal(moved["action"][0], still["action"][0])  # the expert labels the same first state alike

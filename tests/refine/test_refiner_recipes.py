@@ -93,7 +93,7 @@ def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the
         assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
     assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
     evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
-    assert len(evals) == 15  # the bare base, the six ablations, the six DAgger refiners below and the two long ones
+    assert len(evals) == 16  # the bare base, the six ablations, the seven DAgger refiners below and the two long ones
     bare = evals.pop("eval_ablation_noisy_expert")
     for name, argv in evals.items():
         run = name.removeprefix("eval_ablation_")
@@ -113,3 +113,11 @@ def test_the_transfer_tunes_stage_2_s_adapter_on_the_other_suite_and_compares_on
         argv = _argv(f"eval_transfer_{run}")
         assert [a for a in argv if a not in bare] == ["--refiner", f"{_recipe(run).out}/refiner",
                                                       argv[argv.index("--out") + 1]], run
+
+
+def test_dagger_s_next_round_is_stage2_nogate_driven_through_its_own_refiner():
+    nogate, refined = _recipe("stage2_nogate"), _recipe("stage2_dagger_refined")
+    assert _differences(to_dict(nogate), to_dict(refined)) == [
+        "data.aggregate", "data.driver", "data.driver_refiner", "data_dir", "out"]
+    assert refined.data.driver == "noisy-expert" and refined.data.driver_refiner == f"{nogate.out}/refiner"
+    assert refined.data.recordings()[1].key() == nogate.data.key()  # the union's other half: stage 2's episodes
