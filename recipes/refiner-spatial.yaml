@@ -296,3 +296,20 @@ stages:
           --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
           --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
     outputs: ["{out}/eval/ablation_{run}/results.json"]
+  # The same round with labels read from the state (data.labels: state, rynn/sim/experts/state_labels.py): the
+  # scripted expert shadowing the refined policy labels 40% of its held-block frames open (benchmarks/dagger_labels.py
+  # on the recording), because its phase is memory. The one lever against stage2_dagger_refined:
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dagger_refined_state,eval_ablation_stage2_dagger_refined_state
+  - name: stage2_dagger_refined_state
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dagger_refined_state", "init_from={out}/stage1/refiner",
+          "data_dir={out}/stage2_dagger_refined", "data.suite={suite}", "data.episodes={train_episodes}",
+          "train.steps={stage2_steps}", "model.use_gate=false", "data.driver=noisy-expert",
+          "data.driver_refiner={out}/stage2_nogate/refiner", "data.aggregate=true", "data.labels=state"]
+    outputs: ["{out}/stage2_dagger_refined_state/refiner"]
+  - name: "eval_ablation_{run}"
+    foreach: [{run: [stage2_dagger_refined_state]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
+          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
+    outputs: ["{out}/eval/ablation_{run}/results.json"]

@@ -16,7 +16,9 @@ policy as `data.base_policy`, the base's nominal chunks are its own actions on i
 also keeps the driver's executed action at every step (`executed`); with `data.nominal_executed` those are the
 nominal chunks of a `base_fraction` of the driven steps (the seed's real predictions of the base, which a sim-only
 base such as the noisy expert gives only while it drives). With `data.driver_refiner` the driver acts through
-that refiner (RefinedPolicy), so the states are those of the refined policy: DAgger's next round.
+that refiner (RefinedPolicy), so the states are those of the refined policy: DAgger's next round. With
+`data.labels: state` the labels are rynn.sim.experts.state_labels' (the phase read from the state), not the
+scripted expert's plan, which labels an open gripper where the driver holds the block by itself.
 """
 
 from __future__ import annotations
@@ -44,7 +46,8 @@ NO_REGION = -1  # region-id padding: a query with no named entity behind it gets
 NOT_RECORDED = ("errors", "base_policy", "base_options", "base_fraction", "aggregate", "nominal_executed")  # outside RefinerDataConfig.key
 EXECUTED = "executed"  # a driven recording's per-step driver action (N, A)
 DRIVER_KEYS = ("driver", "driver_options")  # in the key only when a driver is set (older recordings keep theirs)
-UNSET_UNKEYED = ("driver_refiner",)  # in the key only when set (older recordings keep theirs)
+UNSET_UNKEYED = {"driver_refiner": None, "labels": "plan"}  # in the key only when set (older recordings keep theirs)
+LABELS = ("plan", "state")
 
 
 @dataclass
@@ -68,6 +71,7 @@ class RefinerDataConfig:
     aggregate: bool = False  # with a driver: train on the expert's own episodes too (DAgger's union of the two)
     nominal_executed: bool = False  # with a driver: its executed actions are the nominal chunks of its own steps
     driver_refiner: str | None = None  # with a driver: a refiner folder downstream of it (DAgger's next round)
+    labels: str = "plan"  # with a driver: plan (the scripted expert shadows it) | state (rynn.sim.experts.state_labels)
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
@@ -83,6 +87,10 @@ class RefinerDataConfig:
         if self.nominal_executed and self.driver is None:
             raise ConfigError("data.nominal_executed takes nominal chunks from a driver's executed actions: set "
                               "data.driver too")
+        if self.labels not in LABELS:
+            raise ConfigError(f"data.labels must be one of {LABELS}, got {self.labels!r}")
+        if self.labels != "plan" and self.driver is None:
+            raise ConfigError(f"data.labels={self.labels!r} labels a driver's states: set data.driver too")
         if self.driver_refiner is not None and self.driver is None:
             raise ConfigError(f"data.driver_refiner={self.driver_refiner!r} refines a driver: set data.driver too")
         if self.driver_refiner is not None and self.nominal_executed:
@@ -96,7 +104,7 @@ class RefinerDataConfig:
         """A short hash of everything that changes the recorded episodes (the nominal sources do not)."""
         data = {k: v for k, v in to_dict(self).items()
                 if k not in NOT_RECORDED and (self.driver is not None or k not in DRIVER_KEYS)
-                and not (k in UNSET_UNKEYED and v is None)}
+                and not (k in UNSET_UNKEYED and v == UNSET_UNKEYED[k])}
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:12]
 
     def recordings(self) -> list[RefinerDataConfig]:
@@ -105,16 +113,17 @@ class RefinerDataConfig:
         if not self.aggregate:
             return [self]
         return [self, replace(self, driver=None, driver_options={}, aggregate=False, nominal_executed=False,
-                              driver_refiner=None)]
+                              driver_refiner=None, labels="plan")]
 
 
 def _record_episode(env, init_state: int, max_steps: int | None, region_queries: int,
-                    driver: Any = None) -> dict[str, np.ndarray]:
+                    driver: Any = None, labels: str = "plan") -> dict[str, np.ndarray]:
     """One episode: the expert acts, or `driver` (a rynn-eval Policy) acts and the expert's shadow action is the
-    label."""
+    label (`labels` 'state': the state labeller's)."""
     from rynn.sim.experts import make_expert
+    from rynn.sim.experts.state_labels import StateLabeller
 
-    expert, inner = make_expert(env), env.unwrapped
+    expert, inner = (StateLabeller(env) if labels == "state" else make_expert(env)), env.unwrapped
     obs, _ = env.reset(seed=init_state, options={"init_state": init_state})
     expert.reset()
     if driver is not None:
@@ -181,7 +190,7 @@ def record(config: RefinerDataConfig, region_queries: int, path: Path, progress:
             driver = None if factory is None else factory(env)
             for i in range(config.episodes):
                 episodes.append(_record_episode(env, config.first_init_state + i, config.max_steps, region_queries,
-                                                driver))
+                                                driver, config.labels))
                 texts.append(suite.tasks[task].instruction)
                 bar.update(1)
             env.close()

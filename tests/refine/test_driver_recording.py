@@ -11,8 +11,8 @@ from rynn.refine.data import RefinerDataConfig, record
 STEPS = 10
 
 
-def _record(tmp_path, name, region_queries, **driver):
-    config = RefinerDataConfig(tasks=(0,), episodes=1, max_steps=STEPS, image_size=32, **driver)
+def _record(tmp_path, name, region_queries, max_steps=STEPS, **driver):
+    config = RefinerDataConfig(tasks=(0,), episodes=1, max_steps=max_steps, image_size=32, **driver)
     with np.load(record(config, region_queries, tmp_path / f"{name}.npz", progress=False,
                         resolve=resolve_policy)) as f:
         return {k: f[k] for k in f.files}
@@ -128,3 +128,28 @@ def test_a_refined_driver_acts_through_its_refiner_and_keys_its_own_recording(tm
     assert np.abs(np.diff(still["state"][:, 0])).max() < 0.01  # the noop alone holds still
     assert np.diff(moved["state"][:, 0]).min() > 0.001  # refined, it moves along +x every step
     assert np.array_equal(moved["action"][0], still["action"][0])  # the expert labels the same first state alike
+
+
+def test_state_labels_are_the_state_labeller_s_and_key_their_own_recording(tmp_path, tiny_config):
+    from rynn.sim import make_env
+    from rynn.sim.experts import make_expert
+    from rynn.sim.experts.state_labels import StateLabeller
+
+    plan = RefinerDataConfig(driver="noop")
+    assert plan.key() == RefinerDataConfig(driver="noop", labels="plan").key() != \
+        RefinerDataConfig(driver="noop", labels="state").key()
+    with pytest.raises(ConfigError, match="labels a driver's states: set data.driver too"):
+        RefinerDataConfig(labels="state")
+    with pytest.raises(ConfigError, match="data.labels must be one of"):
+        RefinerDataConfig(driver="noop", labels="corrective")
+    state = _record(tmp_path, "state", tiny_config.region_queries, driver="expert", labels="state", max_steps=40)
+    env = make_env("spatial", 0, image_size=32)  # the expert's episode again, the state labeller asked at every step
+    obs, _ = env.reset(seed=0, options={"init_state": 0})
+    expert, labeller, expected = make_expert(env), StateLabeller(env), []
+    for _ in range(len(state["action"])):
+        expected.append(labeller.select_action(obs))
+        obs, *_ = env.step(expert.select_action(obs))
+    env.close()
+    assert np.array_equal(state["action"], np.stack(expected))
+    assert not np.array_equal(state["action"], _record(tmp_path, "plan", tiny_config.region_queries, driver="expert",
+                                                       max_steps=40)["action"])  # they differ where phases end

@@ -93,7 +93,7 @@ def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the
         assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
     assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
     evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
-    assert len(evals) == 16  # the bare base, the six ablations, the seven DAgger refiners below and the two long ones
+    assert len(evals) == 17  # the bare base, the six ablations, the eight DAgger refiners below and the two long ones
     bare = evals.pop("eval_ablation_noisy_expert")
     for name, argv in evals.items():
         run = name.removeprefix("eval_ablation_")
@@ -121,3 +121,6 @@ def test_dagger_s_next_round_is_stage2_nogate_driven_through_its_own_refiner():
         "data.aggregate", "data.driver", "data.driver_refiner", "data_dir", "out"]
     assert refined.data.driver == "noisy-expert" and refined.data.driver_refiner == f"{nogate.out}/refiner"
     assert refined.data.recordings()[1].key() == nogate.data.key()  # the union's other half: stage 2's episodes
+    state = _recipe("stage2_dagger_refined_state")
+    assert _differences(to_dict(refined), to_dict(state)) == ["data.labels", "out"] and state.data.labels == "state"
+    assert state.data.key() != refined.data.key()  # its own recording, beside the other in one data_dir
