@@ -431,6 +431,22 @@ stages:
           --seed, "{eval_seed}", --workers, "{workers}", --out,
           "{out}/eval/small_dart_xyz_short_dagger_state_continuous"]
     outputs: ["{out}/eval/small_dart_xyz_short_dagger_state_continuous/results.json"]
+  # The same state-labelled samples, only each driven episode's first 40 frames (rynn-refit-head
+  # --extra-first-frames: the approach, the first grasp and the lift, not the retries of a failed episode, which
+  # hold 76% of the driven frames). The one lever against small_dart_xyz_short_dagger_state:
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only refit_small_dart_xyz_short_dagger_state_first40
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_short_dagger_state_first40_continuous vars.workers=2
+  - name: refit_small_dart_xyz_short_dagger_state_first40
+    run: [rynn-refit-head, "{out}/small_dart_xyz_short/checkpoints/last", --out,
+          "{out}/small_dart_xyz_short_dagger_state_first40", --steps, "{refit_steps}", --extra-datasets,
+          "{out}/data/{suite}_dagger_state", --extra-first-frames, "40"]
+    outputs: ["{out}/small_dart_xyz_short_dagger_state_first40/head_refit.json"]
+  - name: eval_small_dart_xyz_short_dagger_state_first40_continuous
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_short_dagger_state_first40", --mode, continuous, --suite,
+          "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out,
+          "{out}/eval/small_dart_xyz_short_dagger_state_first40_continuous"]
+    outputs: ["{out}/eval/small_dart_xyz_short_dagger_state_first40_continuous/results.json"]
   - name: results
     builtin: results
     args:

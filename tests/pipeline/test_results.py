@@ -206,6 +206,10 @@ def test_ladder_rungs_differ_in_their_lever():
     assert sorted(set(refit_state) ^ set(refit)) == [
         "runs/ladder/data/spatial_dagger_corrective", "runs/ladder/data/spatial_dagger_state",
         "runs/ladder/small_dart_xyz_short_dagger_corrective", "runs/ladder/small_dart_xyz_short_dagger_state"]
+    first40 = [p.fill(a) for a in next(s for s in p.stages if s.name == "refit_small_dart_xyz_short_dagger_state_first40").run]
+    assert sorted(set(first40) ^ set(refit_state)) == [
+        "--extra-first-frames", "40", "runs/ladder/small_dart_xyz_short_dagger_state",
+        "runs/ladder/small_dart_xyz_short_dagger_state_first40"]
     assert p.stages[-1].builtin == "results"
 
 
