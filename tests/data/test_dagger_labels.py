@@ -17,3 +17,11 @@ def test_label_stats_counts_held_frames_labelled_open_and_open_rises():
     stats = bench.label_stats(states, actions)
     assert stats == {"frames": 4, "held_frames": 2, "held_labelled_open": 0.5, "open_rise_labels": 0.25}
     assert bench.label_stats(states[3:], actions[3:])["held_labelled_open"] is None
+
+
+def test_the_replay_s_helpers_read_one_state_and_the_ranges():
+    bench = load_benchmark("dagger_labels")
+    state = np.zeros(8, np.float32)
+    state[2], state[6:8] = 0.10, 0.02
+    assert bench.held_looking(state) and not bench.held_looking(np.zeros(8, np.float32))
+    assert bench._ints("0-2") == [0, 1, 2] and bench._ints("0,3,6,9") == [0, 3, 6, 9]
