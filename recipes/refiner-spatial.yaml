@@ -313,3 +313,20 @@ stages:
           --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
           --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
     outputs: ["{out}/eval/ablation_{run}/results.json"]
+  # DART for the refiner (data.action_noise): the expert's own 100 episodes with N(0, 0.3^2) on its executed
+  # translation, labelled by its clean action, so the states leave its path (a slowed lift, a drifted carry) while
+  # the episodes still succeed, where every DAgger recording above is mostly failures. The one lever against
+  # stage2_nogate:
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dart_nogate,eval_ablation_stage2_dart_nogate
+  - name: stage2_dart_nogate
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dart_nogate", "init_from={out}/stage1/refiner",
+          "data_dir={out}/stage2_dart_nogate", "data.suite={suite}", "data.episodes={train_episodes}",
+          "train.steps={stage2_steps}", "model.use_gate=false", "data.action_noise=0.3"]
+    outputs: ["{out}/stage2_dart_nogate/refiner"]
+  - name: "eval_ablation_{run}"
+    foreach: [{run: [stage2_dart_nogate]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
+          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
+    outputs: ["{out}/eval/ablation_{run}/results.json"]

@@ -18,7 +18,9 @@ nominal chunks of a `base_fraction` of the driven steps (the seed's real predict
 base such as the noisy expert gives only while it drives). With `data.driver_refiner` the driver acts through
 that refiner (RefinedPolicy), so the states are those of the refined policy: DAgger's next round. With
 `data.labels: state` the labels are rynn.sim.experts.state_labels' (the phase read from the state), not the
-scripted expert's plan, which labels an open gripper where the driver holds the block by itself.
+scripted expert's plan, which labels an open gripper where the driver holds the block by itself. With
+`data.action_noise` (no driver) the expert's execution is noised and its clean action labels the step (DART): the
+states leave the expert's path and the episodes mostly still succeed.
 """
 
 from __future__ import annotations
@@ -39,6 +41,8 @@ from rynn.config import ConfigError, to_dict
 from rynn.constants import TASK, VIEWS
 from rynn.refine.base_chunks import seed_policy
 from rynn.refine.config import RefinerConfig
+from rynn.data.record import noisy_action
+from rynn.data.record_config import ActionNoise
 from rynn.refine.errors import ActionErrorConfig, ActionErrors, perturb_window
 
 log = logging.getLogger(__name__)
@@ -46,8 +50,9 @@ NO_REGION = -1  # region-id padding: a query with no named entity behind it gets
 NOT_RECORDED = ("errors", "base_policy", "base_options", "base_fraction", "aggregate", "nominal_executed")  # outside RefinerDataConfig.key
 EXECUTED = "executed"  # a driven recording's per-step driver action (N, A)
 DRIVER_KEYS = ("driver", "driver_options")  # in the key only when a driver is set (older recordings keep theirs)
-UNSET_UNKEYED = {"driver_refiner": None, "labels": "plan"}  # in the key only when set (older recordings keep theirs)
+UNSET_UNKEYED = {"driver_refiner": None, "labels": "plan", "action_noise": 0.0}  # in the key only when set (older recordings keep theirs)
 LABELS = ("plan", "state")
+DART_SEED = 20261221  # the action-noise stream's seed, with the init state
 
 
 @dataclass
@@ -72,6 +77,7 @@ class RefinerDataConfig:
     nominal_executed: bool = False  # with a driver: its executed actions are the nominal chunks of its own steps
     driver_refiner: str | None = None  # with a driver: a refiner folder downstream of it (DAgger's next round)
     labels: str = "plan"  # with a driver: plan (the scripted expert shadows it) | state (rynn.sim.experts.state_labels)
+    action_noise: float = 0.0  # DART: the expert executes its action + N(0, sigma^2) on the translation, labelled clean
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
@@ -87,6 +93,11 @@ class RefinerDataConfig:
         if self.nominal_executed and self.driver is None:
             raise ConfigError("data.nominal_executed takes nominal chunks from a driver's executed actions: set "
                               "data.driver too")
+        if not (np.isfinite(self.action_noise) and 0.0 <= self.action_noise <= 1.0):
+            raise ConfigError(f"data.action_noise must be in [0, 1] (action units), got {self.action_noise!r}")
+        if self.action_noise > 0 and self.driver is not None:
+            raise ConfigError(f"data.action_noise={self.action_noise} noises the expert's own execution; a driver "
+                              f"({self.driver!r}) executes its own actions: set one")
         if self.labels not in LABELS:
             raise ConfigError(f"data.labels must be one of {LABELS}, got {self.labels!r}")
         if self.labels != "plan" and self.driver is None:
@@ -117,9 +128,10 @@ class RefinerDataConfig:
 
 
 def _record_episode(env, init_state: int, max_steps: int | None, region_queries: int,
-                    driver: Any = None, labels: str = "plan") -> dict[str, np.ndarray]:
+                    driver: Any = None, labels: str = "plan", action_noise: float = 0.0) -> dict[str, np.ndarray]:
     """One episode: the expert acts, or `driver` (a rynn-eval Policy) acts and the expert's shadow action is the
-    label (`labels` 'state': the state labeller's)."""
+    label (`labels` 'state': the state labeller's). With `action_noise` the expert executes its action plus
+    Gaussian noise on the translation (seeded by the init state) and its clean action is the label (DART)."""
     from rynn.sim.experts import make_expert
     from rynn.sim.experts.state_labels import StateLabeller
 
@@ -129,12 +141,15 @@ def _record_episode(env, init_state: int, max_steps: int | None, region_queries:
     if driver is not None:
         seed_policy(driver, init_state)
         driver.reset()
+    noise = np.random.default_rng([DART_SEED, init_state])
     keys = ("images", "depth", "seg", "state", "action") + (() if driver is None else (EXECUTED,))
     steps: dict[str, list] = {k: [] for k in keys}
     done = False
     while not done and (max_steps is None or len(steps["action"]) < max_steps):
         action = expert.select_action(obs)
         executed = action
+        if action_noise > 0:
+            executed = noisy_action(action, ActionNoise(action_noise), noise)
         if driver is not None:
             executed = np.asarray(driver.select_action({**obs, TASK: inner.instruction}), dtype=np.float32)
             if executed.shape != action.shape or not np.all(np.isfinite(executed)):
@@ -190,7 +205,7 @@ def record(config: RefinerDataConfig, region_queries: int, path: Path, progress:
             driver = None if factory is None else factory(env)
             for i in range(config.episodes):
                 episodes.append(_record_episode(env, config.first_init_state + i, config.max_steps, region_queries,
-                                                driver, config.labels))
+                                                driver, config.labels, config.action_noise))
                 texts.append(suite.tasks[task].instruction)
                 bar.update(1)
             env.close()

@@ -153,3 +153,32 @@ def test_state_labels_are_the_state_labeller_s_and_key_their_own_recording(tmp_p
     assert np.array_equal(state["action"], np.stack(expected))
     assert not np.array_equal(state["action"], _record(tmp_path, "plan", tiny_config.region_queries, driver="expert",
                                                        max_steps=40)["action"])  # they differ where phases end
+
+
+def test_dart_noise_leaves_the_labels_clean_and_the_states_off_the_expert_s_path(tmp_path, tiny_config):
+    from rynn.data.record import noisy_action
+    from rynn.data.record_config import ActionNoise
+    from rynn.refine.data import DART_SEED
+    from rynn.sim import make_env
+    from rynn.sim.experts import make_expert
+
+    q = tiny_config.region_queries
+    assert RefinerDataConfig(action_noise=0.0).key() == RefinerDataConfig().key() != \
+        RefinerDataConfig(action_noise=0.2).key()
+    with pytest.raises(ConfigError, match="a driver .* executes its own actions"):
+        RefinerDataConfig(driver="noop", action_noise=0.2)
+    with pytest.raises(ConfigError, match=r"data.action_noise must be in \[0, 1\]"):
+        RefinerDataConfig(action_noise=-0.1)
+    clean, noised = _record(tmp_path, "clean", q), _record(tmp_path, "dart", q, action_noise=0.3)
+    assert np.array_equal(clean["state"][0], noised["state"][0])
+    assert not np.allclose(clean["state"][1:, :3], noised["state"][1:, :3], atol=1e-3)  # the noise moved the arm
+    env = make_env("spatial", 0, image_size=32)  # each label is the expert's clean action at the noised state
+    obs, _ = env.reset(seed=0, options={"init_state": 0})
+    expert, rng, labels = make_expert(env), np.random.default_rng([DART_SEED, 0]), []
+    for _ in range(STEPS):
+        labels.append(expert.select_action(obs))
+        obs, *_ = env.step(noisy_action(labels[-1], ActionNoise(0.3), rng))
+    env.close()
+    assert np.array_equal(noised["action"], np.stack(labels))
+    assert np.abs(noised["action"]).max() <= 1.0  # clean: the noise is in the execution only
+    assert np.array_equal(_record(tmp_path, "dart2", q, action_noise=0.3)["state"], noised["state"])  # seeded

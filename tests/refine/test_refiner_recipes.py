@@ -93,7 +93,7 @@ def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the
         assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
     assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
     evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
-    assert len(evals) == 17  # the bare base, the six ablations, the eight DAgger refiners below and the two long ones
+    assert len(evals) == 18  # the bare base, the six ablations, the eight DAgger refiners, the two long ones, DART
     bare = evals.pop("eval_ablation_noisy_expert")
     for name, argv in evals.items():
         run = name.removeprefix("eval_ablation_")
@@ -124,3 +124,9 @@ def test_dagger_s_next_round_is_stage2_nogate_driven_through_its_own_refiner():
     state = _recipe("stage2_dagger_refined_state")
     assert _differences(to_dict(refined), to_dict(state)) == ["data.labels", "out"] and state.data.labels == "state"
     assert state.data.key() != refined.data.key()  # its own recording, beside the other in one data_dir
+
+
+def test_dart_for_the_refiner_is_stage2_nogate_with_the_expert_s_execution_noised():
+    nogate, dart = _recipe("stage2_nogate"), _recipe("stage2_dart_nogate")
+    assert _differences(to_dict(nogate), to_dict(dart)) == ["data.action_noise", "data_dir", "out"]
+    assert dart.data.action_noise == 0.3 and dart.data.driver is None
