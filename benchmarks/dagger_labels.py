@@ -2,6 +2,7 @@
 
     python benchmarks/dagger_labels.py DATASET [DATASET ...]
     python benchmarks/dagger_labels.py --replay-refiner REFINER [--tasks 0,3,6,9] [--inits 0-2]
+    python benchmarks/dagger_labels.py --check-labeller SUITE [--tasks 0-9] [--inits 0-4]
 
 For each LeRobot dataset (rynn-record output: the demos, or a `--driver` recording with its `--driver-labels`), it
 counts the frames whose state has both fingers 15-25 mm from the centre (closed on a 4 cm block; 0 is closed on
@@ -14,6 +15,10 @@ and `action` arrays) is read as well.
 (rynn/refine/data.py: the same driver, seeded by the init state) with the state labeller asked at every step, and
 counts the held-looking frames it labels open by how many fingers really touch the target object: a state at a
 block's width need not hold it.
+
+`--check-labeller SUITE` measures the state labeller itself (rynn/sim/experts/state_labels.py): its success acting
+alone on the given episodes, and, on the scripted expert's own episodes, the share of steps where the two give the
+same gripper command and the same translation (within MOTION_TOL).
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ FINGERS = (6, 7)  # the state's finger slides (m from the centre)
 HELD_SLIDE = (0.015, 0.025)  # both fingers in this band: closed on a block
 HELD_Z = 0.06  # eef height (m, the state's z) above which a closed gripper is off the table
 RISE = 0.5  # a z action above this with the gripper open: a rise
+MOTION_TOL = 0.05  # --check-labeller: the same translation, to this much in every dimension
 
 
 def label_stats(states: np.ndarray, actions: np.ndarray) -> dict:
@@ -82,6 +88,36 @@ def replay_touching(refiner: Path, tasks: list[int], inits: list[int]) -> dict:
     return counts
 
 
+def check_labeller(suite: str, tasks: list[int], inits: list[int]) -> dict:
+    """The state labeller alone (successes) and beside the scripted expert on the expert's path (agreement)."""
+    from rynn.sim import make_env
+    from rynn.sim.experts import make_expert
+    from rynn.sim.experts.state_labels import StateLabeller
+
+    solved, episodes, same_grip, same_motion = 0, 0, [], []
+    for task in tasks:
+        env = make_env(suite, task, render=False)
+        for init in inits:
+            for acting in ("labeller", "expert"):
+                obs, _ = env.reset(seed=init, options={"init_state": init})
+                labeller, expert, done, success = StateLabeller(env), make_expert(env), False, False
+                while not done:
+                    label = labeller.select_action(obs)
+                    if acting == "expert":
+                        action = expert.select_action(obs)
+                        same_grip.append(action[GRIPPER] == label[GRIPPER])
+                        same_motion.append(np.abs(action[:3] - label[:3]).max() <= MOTION_TOL)
+                    else:
+                        action = label
+                    obs, _, terminated, truncated, _ = env.step(action)
+                    done, success = terminated or truncated, success or terminated
+                if acting == "labeller":
+                    solved, episodes = solved + success, episodes + 1
+        env.close()
+    return {"labeller_solved": int(solved), "episodes": episodes, "expert_steps": len(same_grip),
+            "same_gripper": round(float(np.mean(same_grip)), 3), "same_translation": round(float(np.mean(same_motion)), 3)}
+
+
 def _ints(text: str) -> list[int]:
     if "-" in text:
         lo, hi = text.split("-")
@@ -93,11 +129,12 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("datasets", nargs="*", type=Path)
     parser.add_argument("--replay-refiner", type=Path)
+    parser.add_argument("--check-labeller", metavar="SUITE")
     parser.add_argument("--tasks", default="0,3,6,9")
     parser.add_argument("--inits", default="0-2")
     args = parser.parse_args(argv)
-    if not args.datasets and args.replay_refiner is None:
-        parser.error("give DATASET folders or .npz recordings, or --replay-refiner")
+    if not args.datasets and args.replay_refiner is None and args.check_labeller is None:
+        parser.error("give DATASET folders or .npz recordings, --replay-refiner or --check-labeller")
     for root in args.datasets:
         if root.suffix == ".npz":
             with np.load(root) as f:
@@ -110,6 +147,9 @@ def main(argv: list[str] | None = None) -> None:
         counts = replay_touching(args.replay_refiner, _ints(args.tasks), _ints(args.inits))
         print(json.dumps({"replay_refiner": str(args.replay_refiner), "tasks": args.tasks, "inits": args.inits,
                           **counts}))
+    if args.check_labeller is not None:
+        print(json.dumps({"check_labeller": args.check_labeller, "tasks": args.tasks, "inits": args.inits,
+                          **check_labeller(args.check_labeller, _ints(args.tasks), _ints(args.inits))}))
 
 
 if __name__ == "__main__":

@@ -25,3 +25,9 @@ def test_the_replay_s_helpers_read_one_state_and_the_ranges():
     state[2], state[6:8] = 0.10, 0.02
     assert bench.held_looking(state) and not bench.held_looking(np.zeros(8, np.float32))
     assert bench._ints("0-2") == [0, 1, 2] and bench._ints("0,3,6,9") == [0, 3, 6, 9]
+
+
+def test_check_labeller_solves_and_agrees_on_one_episode():
+    stats = load_benchmark("dagger_labels").check_labeller("spatial", [3], [0])
+    assert stats["labeller_solved"] == stats["episodes"] == 1
+    assert stats["same_gripper"] >= 0.9 and stats["same_translation"] >= 0.8 and stats["expert_steps"] > 20
