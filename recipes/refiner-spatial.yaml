@@ -315,7 +315,7 @@ stages:
     outputs: ["{out}/eval/ablation_{run}/results.json"]
   # DART for the refiner (data.action_noise): the expert's own 100 episodes with N(0, 0.3^2) on its executed
   # translation, labelled by its clean action, so the states leave its path (a slowed lift, a drifted carry) while
-  # the episodes still succeed, where every DAgger recording above is mostly failures. The one lever against
+  # most episodes still succeed, where every DAgger recording above is mostly failures. The one lever against
   # stage2_nogate:
   #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dart_nogate,eval_ablation_stage2_dart_nogate
   - name: stage2_dart_nogate
@@ -326,6 +326,32 @@ stages:
     outputs: ["{out}/stage2_dart_nogate/refiner"]
   - name: "eval_ablation_{run}"
     foreach: [{run: [stage2_dart_nogate]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
+          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
+    outputs: ["{out}/eval/ablation_{run}/results.json"]
+  # ... and at perturbation level 2 (the ten factors, as eval_refined_long_perturbed; its bare row is
+  # eval_noisy_expert_perturbed):
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only eval_noisy_expert_perturbed,eval_stage2_dart_nogate_perturbed
+  - name: eval_stage2_dart_nogate_perturbed
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/stage2_dart_nogate/refiner", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{perturbed_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64", --perturb, all, --level, "{level}",
+          --out, "{out}/eval/stage2_dart_nogate_perturbed"]
+    outputs: ["{out}/eval/stage2_dart_nogate_perturbed/results.json"]
+  # Training seed 1 of stage2_nogate and stage2_dart_nogate (train.seed: the batches' and the synthetic errors'
+  # draws), to see how much of the difference between the two is one run's luck:
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_nogate_seed1,stage2_dart_nogate_seed1,eval_ablation_stage2_nogate_seed1,eval_ablation_stage2_dart_nogate_seed1
+  - name: "{run}_seed1"
+    foreach: [{run: stage2_nogate, extra: "data.action_noise=0.0", data: "{out}/stage1"},
+              {run: stage2_dart_nogate, extra: "data.action_noise=0.3", data: "{out}/stage2_dart_nogate"}]
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/{run}_seed1", "init_from={out}/stage1/refiner",
+          "data_dir={data}", "data.suite={suite}", "data.episodes={train_episodes}",
+          "train.steps={stage2_steps}", "model.use_gate=false", "{extra}", "train.seed=1"]
+    outputs: ["{out}/{run}_seed1/refiner"]
+  - name: "eval_ablation_{run}"
+    foreach: [{run: [stage2_nogate_seed1, stage2_dart_nogate_seed1]}]
     run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
           --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
           --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
