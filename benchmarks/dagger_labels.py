@@ -115,7 +115,8 @@ def check_labeller(suite: str, tasks: list[int], inits: list[int]) -> dict:
                     solved, episodes = solved + success, episodes + 1
         env.close()
     return {"labeller_solved": int(solved), "episodes": episodes, "expert_steps": len(same_grip),
-            "same_gripper": round(float(np.mean(same_grip)), 3), "same_translation": round(float(np.mean(same_motion)), 3)}
+            "same_gripper": round(float(np.mean(same_grip)), 3),
+            "same_translation": round(float(np.mean(same_motion)), 3)}
 
 
 def _ints(text: str) -> list[int]:

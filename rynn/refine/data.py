@@ -39,18 +39,20 @@ from tqdm.auto import tqdm
 
 from rynn.config import ConfigError, to_dict
 from rynn.constants import TASK, VIEWS
-from rynn.refine.base_chunks import seed_policy
-from rynn.refine.config import RefinerConfig
 from rynn.data.record import noisy_action
 from rynn.data.record_config import ActionNoise
+from rynn.refine.base_chunks import seed_policy
+from rynn.refine.config import RefinerConfig
 from rynn.refine.errors import ActionErrorConfig, ActionErrors, perturb_window
 
 log = logging.getLogger(__name__)
 NO_REGION = -1  # region-id padding: a query with no named entity behind it gets no region loss
-NOT_RECORDED = ("errors", "base_policy", "base_options", "base_fraction", "aggregate", "nominal_executed")  # outside RefinerDataConfig.key
+# outside RefinerDataConfig.key: what only the nominal sources read
+NOT_RECORDED = ("errors", "base_policy", "base_options", "base_fraction", "aggregate", "nominal_executed")
 EXECUTED = "executed"  # a driven recording's per-step driver action (N, A)
 DRIVER_KEYS = ("driver", "driver_options")  # in the key only when a driver is set (older recordings keep theirs)
-UNSET_UNKEYED = {"driver_refiner": None, "labels": "plan", "action_noise": 0.0}  # in the key only when set (older recordings keep theirs)
+# in the key only when not at these defaults (older recordings keep theirs)
+UNSET_UNKEYED = {"driver_refiner": None, "labels": "plan", "action_noise": 0.0}
 LABELS = ("plan", "state")
 DART_SEED = 20261221  # the action-noise stream's seed, with the init state
 

@@ -202,11 +202,12 @@ def test_ladder_rungs_differ_in_their_lever():
     state = [p.fill(a) for a in next(s for s in p.stages if s.name == "record_dagger_state").run]
     assert sorted(set(state) ^ set(corrective)) == [  # the labels only, against the corrective ones
         "corrective", "runs/ladder/data/spatial_dagger_corrective", "runs/ladder/data/spatial_dagger_state", "state"]
-    refit_state = [p.fill(a) for a in next(s for s in p.stages if s.name == "refit_small_dart_xyz_short_dagger_state").run]
+    stage = {s.name: s for s in p.stages}
+    refit_state = [p.fill(a) for a in stage["refit_small_dart_xyz_short_dagger_state"].run]
     assert sorted(set(refit_state) ^ set(refit)) == [
         "runs/ladder/data/spatial_dagger_corrective", "runs/ladder/data/spatial_dagger_state",
         "runs/ladder/small_dart_xyz_short_dagger_corrective", "runs/ladder/small_dart_xyz_short_dagger_state"]
-    first40 = [p.fill(a) for a in next(s for s in p.stages if s.name == "refit_small_dart_xyz_short_dagger_state_first40").run]
+    first40 = [p.fill(a) for a in stage["refit_small_dart_xyz_short_dagger_state_first40"].run]
     assert sorted(set(first40) ^ set(refit_state)) == [
         "--extra-first-frames", "40", "runs/ladder/small_dart_xyz_short_dagger_state",
         "runs/ladder/small_dart_xyz_short_dagger_state_first40"]
