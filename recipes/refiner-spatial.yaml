@@ -356,3 +356,17 @@ stages:
           --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
           --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
     outputs: ["{out}/eval/ablation_{run}/results.json"]
+  # DART with the gate, the seed's full refiner (stage 2 changed in data.action_noise only):
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dart,eval_ablation_stage2_dart
+  - name: stage2_dart
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dart", "init_from={out}/stage1/refiner",
+          "data_dir={out}/stage2_dart_nogate", "data.suite={suite}", "data.episodes={train_episodes}",
+          "train.steps={stage2_steps}", "data.action_noise=0.3"]
+    outputs: ["{out}/stage2_dart/refiner"]
+  - name: "eval_ablation_{run}"
+    foreach: [{run: [stage2_dart]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
+          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
+    outputs: ["{out}/eval/ablation_{run}/results.json"]

@@ -93,7 +93,7 @@ def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the
         assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
     assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
     evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
-    assert len(evals) == 20  # the bare base, six ablations, eight DAgger refiners, two long ones, DART and two seeds
+    assert len(evals) == 21  # the bare base, six ablations, eight DAgger refiners, two long ones, two DART, two seeds
     bare = evals.pop("eval_ablation_noisy_expert")
     for name, argv in evals.items():
         run = name.removeprefix("eval_ablation_")
@@ -130,6 +130,9 @@ def test_dart_for_the_refiner_is_stage2_nogate_with_the_expert_s_execution_noise
     nogate, dart = _recipe("stage2_nogate"), _recipe("stage2_dart_nogate")
     assert _differences(to_dict(nogate), to_dict(dart)) == ["data.action_noise", "data_dir", "out"]
     assert dart.data.action_noise == 0.3 and dart.data.driver is None
+    gated = _recipe("stage2_dart")
+    assert _differences(to_dict(_recipe("stage2")), to_dict(gated)) == ["data.action_noise", "data_dir", "out"]
+    assert gated.data_dir == dart.data_dir  # one recording
 
 
 def test_the_seed_1_runs_differ_from_theirs_in_the_training_seed_only():
