@@ -69,8 +69,8 @@ class RecordConfig:
     driver_labels: str = option("plan", help="the expert's labels on the driver's states: plan (its own path, which "
                                              "rises to its travel height before every approach) | corrective (the "
                                              "approach moves sideways from where the gripper is) | state (the "
-                                             "pick-and-place phase read from the state, not remembered: a block the "
-                                             "driver grasped is carried)")
+                                             "phase of the pick and place read from the state, not remembered: a "
+                                             "block the driver grasped is carried)")
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
