@@ -10,15 +10,15 @@ every step:
 - the fingers hold the object (both touch it): lift it straight up to the travel height, carry it there over the
   drop point, lower it, and open once its bottom is at the release gap above the surface;
 - they do not, and the goal predicate already holds: rise with the fingers open (the scripted expert's end);
-- they do not, the fingertips are at the grasp pose: close;
+- they do not, the fingertips are at the grasp pose and the fingers not closed on nothing: close;
 - else, the fingers open: descend onto the grasp pose once the gripper is over the object, and before that move
   over it sideways at the gripper's own height (kept CORRECTIVE_CLEARANCE above the grasp height and at most the
   travel height), the corrective approach of pick_place.
 
 Targets, tolerances and speeds are pick_place's, so on the demos' own path the labels are the demos' actions up to
-where a phase ends (checked in tests/sim/test_experts.py). Only pick-and-place predicates (On onto a non-mat, In)
-are read this way; for the others (push, drawers, knobs) the labeller asks the scripted corrective expert, which
-keeps its memory for them.
+where a phase ends (checked in tests/sim/test_experts.py). Only pick-and-place predicates (On onto a non-mat, In a
+container at least as wide as the open fingers) are read this way; for the others (push, drawers, knobs, narrow
+containers) the labeller asks the scripted corrective expert, which keeps its memory for them.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from rynn.sim.assets import OBJECT_KINDS
 from rynn.sim.experts.control import CLOSED, OPEN, Target, action_towards, creep, nearest_yaw
 from rynn.sim.experts.pick_place import CORRECTIVE_CLEARANCE, RELEASE_GAP, free_spot, place_point, travel_height
 from rynn.sim.predicates import holds
-from rynn.sim.scene import FINGER_TIP
+from rynn.sim.scene import FINGER_OPEN, FINGER_TIP, FINGER_WIDTH
 from rynn.sim.world import World, quat_yaw
 
 APPROACH_TOL = 0.025  # pick_place's approach tolerance: over the object once the xy error is below it (m)
@@ -79,9 +79,11 @@ def pick_place_label(world: World, obj: str, dest: str, mode: str) -> np.ndarray
 
 
 def reads_state(world: World, name: str, args: tuple[str, ...]) -> bool:
-    """Whether predicate (name, args) is a pick-and-place that `pick_place_label` answers (skill_for's choice)."""
+    """Whether predicate (name, args) is a pick-and-place that `pick_place_label` answers (skill_for's choice). A
+    container narrower than the open fingers is not: pick_place lets go above its rim, once the lowering stalls."""
     if name == "In":
-        return True
+        area = OBJECT_KINDS[world.task.entity(args[1]).kind].container
+        return min(area.size) >= FINGER_OPEN + FINGER_WIDTH
     if name != "On":
         return False
     obj, dest = args
