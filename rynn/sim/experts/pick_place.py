@@ -59,6 +59,18 @@ def free_spot(world: World, obj: str, dest: str, xy: np.ndarray, yaw: float) -> 
     return max(candidates, key=lambda c: min(float(np.linalg.norm(c - o)) for o in others))
 
 
+def grasp_position(world: World, obj: str) -> np.ndarray:
+    """Where the eef grasps `obj` from above: over its origin, at its grasp height, the fingertips off the table."""
+    p, kind = world.pos(obj), OBJECT_KINDS[world.task.entity(obj).kind]
+    return np.array([p[0], p[1], max(p[2] + kind.grasp_z, FINGER_TIP + 0.004)])
+
+
+def corrective_height(world: World, grasp_z: float) -> float:
+    """A corrective approach's height: the eef's own, kept CORRECTIVE_CLEARANCE above the grasp, at most the travel
+    height."""
+    return float(min(travel_height(world), max(world.eef_pos[2], grasp_z + CORRECTIVE_CLEARANCE)))
+
+
 def pick_place(world: World, obj: str, dest: str, mode: str, corrective: bool = False) -> Skill:
     """Grasp `obj` from above, carry it at travel height and release it on (`mode='on'`) or in `dest`.
 
@@ -76,8 +88,7 @@ def pick_place(world: World, obj: str, dest: str, mode: str, corrective: bool = 
         return nearest_yaw(w.yaw(obj), kind.yaw_period, preferred)
 
     def grasp_pos(w: World) -> np.ndarray:
-        p = w.pos(obj)
-        return np.array([p[0], p[1], max(p[2] + kind.grasp_z, FINGER_TIP + 0.004)])
+        return grasp_position(w, obj)
 
     def held(w: World) -> bool:
         mem["yaw"] = quat_yaw(w.eef_quat)
@@ -105,9 +116,7 @@ def pick_place(world: World, obj: str, dest: str, mode: str, corrective: bool = 
         return reached(w, lower_target(w)) or (steps >= 2 and last - mem["z"] < STALL)
 
     def approach_z(w: World) -> float:
-        if not corrective:
-            return zt
-        return float(min(zt, max(w.eef_pos[2], grasp_pos(w)[2] + CORRECTIVE_CLEARANCE)))
+        return corrective_height(w, grasp_pos(w)[2]) if corrective else zt
 
     phases = [
         Phase("approach", lambda w: Target([*w.pos(obj)[:2], approach_z(w)], grasp_yaw(w), OPEN, tol=0.025)),

@@ -30,9 +30,10 @@ import numpy as np
 
 from rynn.sim.assets import OBJECT_KINDS
 from rynn.sim.experts.control import CLOSED, OPEN, Target, action_towards, creep, nearest_yaw
-from rynn.sim.experts.pick_place import CORRECTIVE_CLEARANCE, RELEASE_GAP, free_spot, place_point, travel_height
+from rynn.sim.experts.pick_place import (RELEASE_GAP, corrective_height, free_spot, grasp_position, place_point,
+                                         travel_height)
 from rynn.sim.predicates import holds
-from rynn.sim.scene import FINGER_OPEN, FINGER_TIP, FINGER_WIDTH
+from rynn.sim.scene import FINGER_OPEN, FINGER_WIDTH
 from rynn.sim.world import World, quat_yaw
 
 APPROACH_TOL = 0.025  # pick_place's approach tolerance: over the object once the xy error is below it (m)
@@ -66,16 +67,14 @@ def pick_place_label(world: World, obj: str, dest: str, mode: str) -> np.ndarray
         lowered = np.array([*drop, eef[2] + surface + RELEASE_GAP - (world.pos(obj)[2] - kind.bottom)])
         return action_towards(world, Target(lowered, yaw, CLOSED, tol=0.006, speed=0.5))
     yaw = nearest_yaw(world.yaw(obj), kind.yaw_period, preferred)
-    p = world.pos(obj)
-    grasp = np.array([p[0], p[1], max(p[2] + kind.grasp_z, FINGER_TIP + 0.004)])
+    grasp = grasp_position(world, obj)
     error = float(np.linalg.norm(eef[:2] - grasp[:2]))
     dz = eef[2] - grasp[2]
     if error <= GRASP_XY and GRASP_Z[0] <= dz <= GRASP_Z[1] and world.fingers.min() >= EMPTY:
         return action_towards(world, creep(world, yaw, CLOSED))
     if error <= APPROACH_TOL:
         return action_towards(world, Target(grasp, yaw, OPEN, tol=0.006, speed=0.6))
-    z = float(min(zt, max(eef[2], grasp[2] + CORRECTIVE_CLEARANCE)))
-    return action_towards(world, Target([*grasp[:2], z], yaw, OPEN, tol=APPROACH_TOL))
+    return action_towards(world, Target([*grasp[:2], corrective_height(world, grasp[2])], yaw, OPEN, tol=APPROACH_TOL))
 
 
 def reads_state(world: World, name: str, args: tuple[str, ...]) -> bool:
