@@ -144,6 +144,10 @@ def test_extra_datasets_join_the_training_split_and_leave_the_held_out_one(check
     assert report["held_out_samples"] == base["held_out_samples"]
     assert report["held_out_l1_before"] == base["held_out_l1_before"]  # the same head on the same held-out split
     assert report["config"]["extra_datasets"] == str(extra)
+    cut = refit_head(checkpoint, tmp_path / "cut", replace(config, extra_first_frames=3), progress=False)
+    from rynn.training.head_refit import first_frames
+    assert cut["train_samples"] == base["train_samples"] + len(first_frames(policy_items(whole.train), 3))
+    assert base["train_samples"] < cut["train_samples"] < report["train_samples"]
 
 
 def test_first_frames_keeps_each_episode_s_first_frames(checkpoint: Path) -> None:
