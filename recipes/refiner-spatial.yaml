@@ -339,23 +339,44 @@ stages:
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64", --perturb, all, --level, "{level}",
           --out, "{out}/eval/stage2_dart_nogate_perturbed"]
     outputs: ["{out}/eval/stage2_dart_nogate_perturbed/results.json"]
-  # Training seed 1 of stage2_nogate and stage2_dart_nogate (train.seed: the batches' and the synthetic errors'
+  # Training seeds 1-3 of stage2_nogate and stage2_dart_nogate (train.seed: the batches' and the synthetic errors'
   # draws), to see how much of the difference between the two is one run's luck:
   #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_nogate_seed1,stage2_dart_nogate_seed1,eval_ablation_stage2_nogate_seed1,eval_ablation_stage2_dart_nogate_seed1
-  - name: "{run}_seed1"
-    foreach: [{run: stage2_nogate, extra: "data.action_noise=0.0", data: "{out}/stage1"},
-              {run: stage2_dart_nogate, extra: "data.action_noise=0.3", data: "{out}/stage2_dart_nogate"}]
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_nogate_seed2,stage2_nogate_seed3,stage2_dart_nogate_seed2,stage2_dart_nogate_seed3,eval_ablation_stage2_nogate_seed2,eval_ablation_stage2_nogate_seed3,eval_ablation_stage2_dart_nogate_seed2,eval_ablation_stage2_dart_nogate_seed3
+  - name: "{run}_seed{seed}"
+    foreach: [{run: [stage2_nogate], extra: ["data.action_noise=0.0"], data: ["{out}/stage1"], seed: [1, 2, 3]},
+              {run: [stage2_dart_nogate], extra: ["data.action_noise=0.3"], data: ["{out}/stage2_dart_nogate"],
+               seed: [1, 2, 3]}]
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
-          recipes/refiner-stage2.yaml, "out={out}/{run}_seed1", "init_from={out}/stage1/refiner",
+          recipes/refiner-stage2.yaml, "out={out}/{run}_seed{seed}", "init_from={out}/stage1/refiner",
           "data_dir={data}", "data.suite={suite}", "data.episodes={train_episodes}",
-          "train.steps={stage2_steps}", "model.use_gate=false", "{extra}", "train.seed=1"]
-    outputs: ["{out}/{run}_seed1/refiner"]
-  - name: "eval_ablation_{run}"
-    foreach: [{run: [stage2_nogate_seed1, stage2_dart_nogate_seed1]}]
-    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
-          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
-          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
-    outputs: ["{out}/eval/ablation_{run}/results.json"]
+          "train.steps={stage2_steps}", "model.use_gate=false", "{extra}", "train.seed={seed}"]
+    outputs: ["{out}/{run}_seed{seed}/refiner"]
+  - name: "eval_ablation_{run}_seed{seed}"
+    foreach: [{run: [stage2_nogate, stage2_dart_nogate], seed: [1, 2, 3]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}_seed{seed}/refiner", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}_seed{seed}"]
+    outputs: ["{out}/eval/ablation_{run}_seed{seed}/results.json"]
+  # The ensemble of the four training seeds (seeds 0-3; --refiner with comma-separated folders, RefinerEnsemble in
+  # rynn/refine/model.py): their corrections averaged, so one seed's luck weighs a quarter. Each, on the ablations'
+  # 100 episodes, and DART's at perturbation level 2 (its bare row is eval_noisy_expert_perturbed):
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only eval_ensemble_stage2_nogate,eval_ensemble_stage2_dart_nogate,eval_ensemble_stage2_dart_nogate_perturbed
+  - name: "eval_ensemble_{run}"
+    foreach: [{run: [stage2_nogate, stage2_dart_nogate]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner,
+          "{out}/{run}/refiner,{out}/{run}_seed1/refiner,{out}/{run}_seed2/refiner,{out}/{run}_seed3/refiner",
+          --suite, "{suite}", --tasks, "{tasks}", --episodes, "{ablation_episodes}", --first-init-state,
+          "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64",
+          --out, "{out}/eval/ensemble_{run}"]
+    outputs: ["{out}/eval/ensemble_{run}/results.json"]
+  - name: eval_ensemble_stage2_dart_nogate_perturbed
+    run: [rynn-eval, --policy, noisy-expert, --refiner,
+          "{out}/stage2_dart_nogate/refiner,{out}/stage2_dart_nogate_seed1/refiner,{out}/stage2_dart_nogate_seed2/refiner,{out}/stage2_dart_nogate_seed3/refiner",
+          --suite, "{suite}", --tasks, "{tasks}", --episodes, "{perturbed_episodes}", --first-init-state,
+          "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64", --perturb, all,
+          --level, "{level}", --out, "{out}/eval/ensemble_stage2_dart_nogate_perturbed"]
+    outputs: ["{out}/eval/ensemble_stage2_dart_nogate_perturbed/results.json"]
   # DART with the gate, the seed's full refiner (stage 2 changed in data.action_noise only):
   #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dart,eval_ablation_stage2_dart
   - name: stage2_dart

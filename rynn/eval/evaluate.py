@@ -43,7 +43,8 @@ class EvalConfig:
                                                "(eval/perturbations/*.yaml): each one re-runs the clean episodes "
                                                "and adds a row beside the clean one")
     level: int = option(2, help="level of the --perturb factors, 1..3")
-    refiner: str | None = option(None, help="a GeoRefiner folder (rynn.refine) that refines the policy's actions")
+    refiner: str | None = option(None, help="a GeoRefiner folder (rynn.refine) that refines the policy's actions; "
+                                            "several, comma-separated, average their corrections")
 
     def __post_init__(self) -> None:
         self.out = Path(self.out)
@@ -67,9 +68,13 @@ class EvalConfig:
             raise ValueError(f"expected first_init_state >= 0, got {self.first_init_state}")
         if self.tasks is not None:
             self.tasks = tuple(int(t) for t in self.tasks)
-        if self.refiner is not None and not Path(self.refiner).is_dir():
-            raise ValueError(f"--refiner must be a refiner folder (config.json + model.safetensors), "
-                             f"got {self.refiner!r}")
+        if self.refiner is not None:
+            from rynn.refine.model import refiner_folders
+
+            missing = [str(f) for f in refiner_folders(self.refiner) if not f.is_dir()]
+            if missing:
+                raise ValueError(f"--refiner must be a refiner folder (config.json + model.safetensors), or several "
+                                 f"comma-separated: {missing} in {self.refiner!r} are not folders")
 
     @property
     def needs_images(self) -> bool:

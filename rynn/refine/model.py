@@ -10,6 +10,10 @@ plus the stage-1 depth and region heads, and its folder (config.json + model.saf
 Why the bound holds: tanh lies in [-1, 1] and sigmoid in [0, 1], so |gamma * dA| <= s element-wise. The sum is
 taken in the base's native units (the suite's action converter is the identity, rynn.refine.adapter), so no
 round trip through the converters can move it past s.
+
+RefinerEnsemble averages the corrections gamma_i * dA_i of several refiners (training seeds) that share one
+interface and bound s: a mean of values each within [-s, s] lies in [-s, s], so the bound holds for it too.
+`load_refiners` reads one folder or several, comma-separated.
 """
 
 from __future__ import annotations
@@ -155,6 +159,52 @@ class Refiner(nn.Module):
     def save_pretrained(self, folder: str | Path) -> Path:
         """Write config.json and model.safetensors to `folder`."""
         return save_refiner(self, folder)
+
+
+# The config fields every member of an ensemble must share: what the view adapter, the text encoding and the
+# policy wrapper read from `ensemble.config`, and the bound s the average keeps.
+INTERFACE_FIELDS = ("benchmark", "chunk_size", "chunk_anchor", "action_dim", "state_dim", "views", "image_size",
+                    "text_len", "bound")
+
+
+class RefinerEnsemble(nn.Module):
+    """Refiners of one interface (INTERFACE_FIELDS) whose corrections are averaged: refined = nominal +
+    mean_i(gamma_i * dA_i). The returned gate is 1 and the residual is that mean, so Eq. (4) reads the same."""
+
+    def __init__(self, members: list[Refiner]) -> None:
+        super().__init__()
+        if len(members) < 2:
+            raise ValueError(f"an ensemble needs at least 2 refiners, got {len(members)}")
+        first = members[0].config
+        for i, member in enumerate(members[1:], 1):
+            differ = [f for f in INTERFACE_FIELDS if getattr(member.config, f) != getattr(first, f)]
+            if differ:
+                raise ValueError(f"refiner {i} of the ensemble differs from refiner 0 in {differ}: "
+                                 + ", ".join(f"{f} {getattr(member.config, f)!r} != {getattr(first, f)!r}"
+                                             for f in differ))
+        self.members = nn.ModuleList(members)
+        self.config = first
+
+    def forward(self, images: torch.Tensor, text_ids: torch.Tensor, nominal: torch.Tensor,
+                state: torch.Tensor) -> Refinement:
+        delta = torch.stack([m(images, text_ids, nominal, state).refined - nominal for m in self.members]).mean(0)
+        return Refinement(nominal + delta, torch.ones_like(nominal), delta)
+
+
+def refiner_folders(spec: str | Path) -> list[Path]:
+    """The folders of a `--refiner` value: one folder, or several comma-separated (an ensemble)."""
+    parts = [p.strip() for p in str(spec).split(",")]
+    if not all(parts):
+        raise ValueError(f"expected a refiner folder or comma-separated folders, got {str(spec)!r}")
+    return [Path(p) for p in parts]
+
+
+def load_refiners(spec: str | Path, map_location: str | torch.device = "cpu") -> Refiner | RefinerEnsemble:
+    """The refiner of one folder, or the RefinerEnsemble of several comma-separated ones."""
+    folders = refiner_folders(spec)
+    if len(folders) == 1:
+        return load_refiner(folders[0], map_location)
+    return RefinerEnsemble([load_refiner(f, map_location) for f in folders]).eval()
 
 
 def save_refiner(model: Refiner, folder: str | Path, state_dict: dict | None = None) -> Path:

@@ -31,15 +31,15 @@ from rynn.constants import TASK
 from rynn.refine.adapter import view_adapter
 from rynn.refine.base_chunks import seed_policy
 from rynn.refine.encoder import encode_text
-from rynn.refine.model import Refiner, load_refiner
+from rynn.refine.model import Refiner, RefinerEnsemble, load_refiners, refiner_folders
 
 BASE, REFINER = "base", "refiner"  # the names of the two latency parts
 
 
 class RefinedPolicy:
-    """`base` (a policy) refined by `refiner` (a Refiner); see the module docstring."""
+    """`base` (a policy) refined by `refiner` (a Refiner or a RefinerEnsemble); see the module docstring."""
 
-    def __init__(self, base: Any, refiner: Refiner, n_action_steps: int | None = None,
+    def __init__(self, base: Any, refiner: Refiner | RefinerEnsemble, n_action_steps: int | None = None,
                  device: str | torch.device = "cpu") -> None:
         self.base, self.device = base, torch.device(device)
         self.refiner = refiner.to(self.device).eval()
@@ -100,7 +100,7 @@ class RefinedPolicy:
         return refined
 
 
-def refine_chunk(refiner: Refiner, observation: Mapping[str, Any], chunk: np.ndarray,
+def refine_chunk(refiner: Refiner | RefinerEnsemble, observation: Mapping[str, Any], chunk: np.ndarray,
                  device: torch.device | str = "cpu") -> np.ndarray:
     """One observation (views (H, W, 3), `state`, `task`) and its nominal chunk (K, A) -> the refined chunk."""
     c = refiner.config
@@ -115,14 +115,16 @@ def refine_chunk(refiner: Refiner, observation: Mapping[str, Any], chunk: np.nda
 
 
 @lru_cache(maxsize=2)
-def _cached_refiner(folder: str, device: str) -> Refiner:
-    """A refiner loaded once per process (every task's policy of a worker shares it)."""
-    return load_refiner(folder, device)
+def _cached_refiner(folder: str, device: str) -> Refiner | RefinerEnsemble:
+    """A refiner (or an ensemble: comma-separated folders) loaded once per process (every task's policy of a
+    worker shares it)."""
+    return load_refiners(folder, device)
 
 
 @dataclass(frozen=True)
 class RefinedPolicyFactory:
-    """Picklable `factory(env) -> RefinedPolicy` over a base policy factory and a refiner folder."""
+    """Picklable `factory(env) -> RefinedPolicy` over a base policy factory and a refiner folder (or several,
+    comma-separated: their ensemble)."""
 
     base: Any  # a picklable PolicyFactory
     folder: str
@@ -146,8 +148,10 @@ class RefinedPolicyFactory:
 
 def refined_factory(base: Any, folder: str | Path, device: str = "cpu",
                     n_action_steps: int | None = None) -> RefinedPolicyFactory:
-    """Wrap a policy factory with the refiner in `folder`, checking the folder once here (not in every worker)."""
-    refiner = load_refiner(folder)  # raises naming the folder's problem
+    """Wrap a policy factory with the refiner in `folder` (comma-separated folders: their RefinerEnsemble),
+    checking the folders once here (not in every worker)."""
+    refiner = load_refiners(folder)  # raises naming the folder's problem, or the members' mismatch
     if n_action_steps is not None and not 1 <= n_action_steps <= refiner.config.chunk_size:
         raise ValueError(f"n_action_steps must be in [1, {refiner.config.chunk_size}], got {n_action_steps}")
-    return RefinedPolicyFactory(base, str(Path(folder).resolve()), device, n_action_steps)
+    spec = ",".join(str(f.resolve()) for f in refiner_folders(folder))
+    return RefinedPolicyFactory(base, spec, device, n_action_steps)

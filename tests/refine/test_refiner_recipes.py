@@ -93,7 +93,7 @@ def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the
         assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
     assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
     evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
-    assert len(evals) == 21  # the bare base, six ablations, eight DAgger refiners, two long ones, two DART, two seeds
+    assert len(evals) == 25  # the bare base, six ablations, eight DAgger refiners, two long ones, two DART, six seeds
     bare = evals.pop("eval_ablation_noisy_expert")
     for name, argv in evals.items():
         run = name.removeprefix("eval_ablation_")
@@ -135,9 +135,23 @@ def test_dart_for_the_refiner_is_stage2_nogate_with_the_expert_s_execution_noise
     assert gated.data_dir == dart.data_dir  # one recording
 
 
-def test_the_seed_1_runs_differ_from_theirs_in_the_training_seed_only():
+def test_the_seed_runs_differ_from_theirs_in_the_training_seed_only():
     for run in ("stage2_nogate", "stage2_dart_nogate"):
-        seed1 = _recipe(f"{run}_seed1")
-        assert _differences(to_dict(_recipe(run)), to_dict(seed1)) == ["out", "train.seed"], run
-        assert seed1.train.seed == 1 and seed1.data.key() == _recipe(run).data.key()
-        assert seed1.data_dir == (_recipe(run).data_dir or _recipe(run).out)  # the same recording
+        assert _recipe(run).train.seed == 0
+        for seed in (1, 2, 3):
+            other = _recipe(f"{run}_seed{seed}")
+            assert _differences(to_dict(_recipe(run)), to_dict(other)) == ["out", "train.seed"], (run, seed)
+            assert other.train.seed == seed and other.data.key() == _recipe(run).data.key()
+            assert other.data_dir == (_recipe(run).data_dir or _recipe(run).out)  # the same recording
+
+
+def test_each_ensemble_is_its_four_seeds_on_the_episodes_of_its_rows():
+    bare, bare_perturbed = _argv("eval_ablation_noisy_expert"), _argv("eval_noisy_expert_perturbed")
+    for run in ("stage2_nogate", "stage2_dart_nogate"):
+        members = ",".join(f"{_recipe(r).out}/refiner" for r in (run, f"{run}_seed1", f"{run}_seed2", f"{run}_seed3"))
+        for name, base in ((f"eval_ensemble_{run}", bare), (f"eval_ensemble_{run}_perturbed", bare_perturbed)):
+            if name not in {s.name for s in PIPELINE.stages}:
+                continue
+            argv = _argv(name)
+            assert [a for a in argv if a not in base] == ["--refiner", members, argv[argv.index("--out") + 1]], name
+    assert "eval_ensemble_stage2_dart_nogate_perturbed" in {s.name for s in PIPELINE.stages}

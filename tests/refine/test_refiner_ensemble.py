@@ -1,0 +1,88 @@
+"""RefinerEnsemble: several refiners' corrections averaged, within the shared bound, from comma-separated folders."""
+
+import dataclasses
+import json
+
+import pytest
+import torch
+
+from rynn.cli.eval import main
+from rynn.eval.evaluate import EvalConfig
+from rynn.eval.policies import BuiltinPolicyFactory
+from rynn.refine.model import Refiner, RefinerEnsemble, load_refiners
+from rynn.refine.policy import refined_factory
+from rynn.sim import make_env
+
+from .conftest import make_inputs
+
+
+def _member(config, seed, scale=0.5):
+    """A refiner whose residual head is re-drawn (seeded), so that members disagree."""
+    torch.manual_seed(seed)
+    model = Refiner(config)
+    with torch.no_grad():
+        for p in model.residual_head.parameters():
+            p.normal_(0, scale)
+    return model.eval()
+
+
+def test_the_ensemble_is_the_mean_of_its_members_corrections(tiny_config):
+    members = [_member(tiny_config, s) for s in (0, 1, 2)]
+    inputs = make_inputs(tiny_config)
+    nominal = inputs[2]
+    with torch.no_grad():
+        outs = [m(*inputs).refined for m in members]
+        got = RefinerEnsemble(members)(*inputs)
+    assert not torch.allclose(outs[0], outs[1])  # the members disagree, so the mean is not any one of them
+    torch.testing.assert_close(got.refined, torch.stack(outs).mean(0))
+    torch.testing.assert_close(got.refined, nominal + got.gate * got.residual)  # Eq. (4) still reads the same
+
+
+def test_the_ensemble_keeps_the_bound(tiny_config):
+    members = [_member(tiny_config, s, scale=50.0) for s in (0, 1)]
+    for m in members:
+        with torch.no_grad():
+            m.gate_head[1][-1].bias.fill_(30.0)  # gates open: each member's correction reaches s
+    images, text, nominal, state = make_inputs(tiny_config, scale=1e3)
+    with torch.no_grad():
+        out = RefinerEnsemble(members)(images, text, nominal, state)
+    assert torch.all((out.refined - nominal).abs() <= torch.tensor(tiny_config.bound))
+
+
+def test_members_of_different_interfaces_are_refused(tiny_config):
+    other = dataclasses.replace(tiny_config, chunk_size=tiny_config.chunk_size + 1)
+    with pytest.raises(ValueError, match="chunk_size"):
+        RefinerEnsemble([Refiner(tiny_config), Refiner(other)])
+    with pytest.raises(ValueError, match="at least 2"):
+        RefinerEnsemble([Refiner(tiny_config)])
+    # a training lever (the gate) is not part of the interface: members with and without it may be averaged
+    RefinerEnsemble([Refiner(tiny_config), Refiner(dataclasses.replace(tiny_config, use_gate=False))])
+
+
+def test_comma_separated_folders_load_as_the_ensemble(tiny_config, tmp_path):
+    folders = [_member(tiny_config, s).save_pretrained(tmp_path / f"r{s}") for s in (0, 1)]
+    one = load_refiners(folders[0])
+    assert isinstance(one, Refiner)
+    ensemble = load_refiners(f"{folders[0]}, {folders[1]}")
+    assert isinstance(ensemble, RefinerEnsemble) and len(ensemble.members) == 2
+    inputs = make_inputs(tiny_config)
+    with torch.no_grad():
+        expected = RefinerEnsemble([_member(tiny_config, s) for s in (0, 1)])(*inputs).refined
+        torch.testing.assert_close(ensemble(*inputs).refined, expected)
+    with pytest.raises(ValueError, match="comma-separated"):
+        load_refiners(f"{folders[0]},")
+    with pytest.raises(ValueError, match="not folders"):
+        EvalConfig(policy="noisy-expert", out=tmp_path / "e", refiner=f"{folders[0]},{tmp_path / 'nope'}")
+
+
+def test_rynn_eval_runs_an_ensemble(tiny_config, tmp_path):
+    folders = [_member(tiny_config, s, scale=0.05).save_pretrained(tmp_path / f"r{s}") for s in (0, 1)]
+    env = make_env("spatial", 0, image_size=32)
+    factory = refined_factory(BuiltinPolicyFactory("noisy-expert"), ",".join(map(str, folders)))
+    assert isinstance(factory(env).refiner, RefinerEnsemble)
+    out = tmp_path / "eval"
+    args = ["--policy", "noisy-expert", "--refiner", ",".join(map(str, folders)), "--suite", "spatial",
+            "--tasks", "0", "--episodes", "1", "--image-size", "32", "--out", str(out), "--quiet"]
+    assert main(args) == 0
+    (episode,) = json.loads((out / "results.json").read_text())["episodes"]
+    assert episode["steps"] > 0
