@@ -391,3 +391,40 @@ stages:
           --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
           --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
     outputs: ["{out}/eval/ablation_{run}/results.json"]
+  # DART's noise level (data.action_noise; 0.3 above): 0.15 and 0.5, each recorded once and trained with seeds 0
+  # and 1, so that the level is read against the seed-to-seed spread of 0.3's four seeds; 0.15, the best, with
+  # seeds 2 and 3 too, and each of its four seeds at perturbation level 2 (the bare row: eval_noisy_expert_perturbed):
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dart_s15_nogate,stage2_dart_s15_nogate_seed1,eval_ablation_stage2_dart_s15_nogate,eval_ablation_stage2_dart_s15_nogate_seed1
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dart_s50_nogate,stage2_dart_s50_nogate_seed1,eval_ablation_stage2_dart_s50_nogate,eval_ablation_stage2_dart_s50_nogate_seed1
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dart_s15_nogate_seed2,stage2_dart_s15_nogate_seed3,eval_ablation_stage2_dart_s15_nogate_seed2,eval_ablation_stage2_dart_s15_nogate_seed3
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only eval_stage2_dart_s15_nogate_perturbed,eval_stage2_dart_s15_nogate_seed1_perturbed,eval_stage2_dart_s15_nogate_seed2_perturbed,eval_stage2_dart_s15_nogate_seed3_perturbed
+  - name: "stage2_dart_{sigma}_nogate"
+    foreach: [{sigma: [s15], noise: ["0.15"]}, {sigma: [s50], noise: ["0.5"]}]
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dart_{sigma}_nogate", "init_from={out}/stage1/refiner",
+          "data_dir={out}/stage2_dart_{sigma}_nogate", "data.suite={suite}", "data.episodes={train_episodes}",
+          "train.steps={stage2_steps}", "model.use_gate=false", "data.action_noise={noise}"]
+    outputs: ["{out}/stage2_dart_{sigma}_nogate/refiner"]
+  - name: "stage2_dart_{sigma}_nogate_seed{seed}"
+    foreach: [{sigma: [s15], noise: ["0.15"], seed: [1, 2, 3]}, {sigma: [s50], noise: ["0.5"], seed: [1]}]
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dart_{sigma}_nogate_seed{seed}",
+          "init_from={out}/stage1/refiner", "data_dir={out}/stage2_dart_{sigma}_nogate", "data.suite={suite}",
+          "data.episodes={train_episodes}", "train.steps={stage2_steps}", "model.use_gate=false",
+          "data.action_noise={noise}", "train.seed={seed}"]
+    outputs: ["{out}/stage2_dart_{sigma}_nogate_seed{seed}/refiner"]
+  - name: "eval_ablation_{run}"
+    foreach: [{run: [stage2_dart_s15_nogate, stage2_dart_s15_nogate_seed1, stage2_dart_s50_nogate,
+                     stage2_dart_s50_nogate_seed1, stage2_dart_s15_nogate_seed2, stage2_dart_s15_nogate_seed3]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
+          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
+    outputs: ["{out}/eval/ablation_{run}/results.json"]
+  - name: "eval_{run}_perturbed"
+    foreach: [{run: [stage2_dart_s15_nogate, stage2_dart_s15_nogate_seed1, stage2_dart_s15_nogate_seed2,
+                     stage2_dart_s15_nogate_seed3]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{perturbed_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64", --perturb, all, --level, "{level}",
+          --out, "{out}/eval/{run}_perturbed"]
+    outputs: ["{out}/eval/{run}_perturbed/results.json"]

@@ -63,6 +63,11 @@ class RefinedPolicy:
         """The base's newest nominal action in the window (chunk_anchor 'end'); None before the first step."""
         return self._window[-1] if getattr(self, "_window", None) else None
 
+    @property
+    def nominal_window(self) -> list[np.ndarray]:
+        """The base's last K actions, oldest first, as refined at the last step (chunk_anchor 'end')."""
+        return list(self._window)
+
     def reset(self) -> None:
         """Reset the base and forget the queue, the window and the episode's latencies."""
         self.base.reset()
@@ -100,6 +105,7 @@ class RefinedPolicy:
         return refined
 
 
+@torch.no_grad()
 def refine_chunk(refiner: Refiner | RefinerEnsemble, observation: Mapping[str, Any], chunk: np.ndarray,
                  device: torch.device | str = "cpu") -> np.ndarray:
     """One observation (views (H, W, 3), `state`, `task`) and its nominal chunk (K, A) -> the refined chunk."""

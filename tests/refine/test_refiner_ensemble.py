@@ -3,6 +3,7 @@
 import dataclasses
 import json
 
+import numpy as np
 import pytest
 import torch
 
@@ -10,7 +11,7 @@ from rynn.cli.eval import main
 from rynn.eval.evaluate import EvalConfig
 from rynn.eval.policies import BuiltinPolicyFactory
 from rynn.refine.model import Refiner, RefinerEnsemble, load_refiners
-from rynn.refine.policy import refined_factory
+from rynn.refine.policy import RefinedPolicy, refined_factory
 from rynn.sim import make_env
 
 from .conftest import make_inputs
@@ -86,3 +87,31 @@ def test_rynn_eval_runs_an_ensemble(tiny_config, tmp_path):
     assert main(args) == 0
     (episode,) = json.loads((out / "results.json").read_text())["episodes"]
     assert episode["steps"] > 0
+
+
+def test_the_ensemble_benchmark_measures_cancelling_corrections_and_split_grippers():
+    from fixtures.benchmark_scripts import load_benchmark
+
+    bench = load_benchmark("refiner_ensemble")
+    deltas = np.zeros((2, 2, 7), np.float32)  # two steps, two members
+    deltas[0, :, 0] = [0.2, 0.2]  # x: the members agree
+    deltas[0, :, 1] = [0.2, -0.2]  # y: they cancel
+    errors = np.array([[0.4, 0.2, 0.1, 0.3], [0.2, 0.2, 0.1, 0.3]])  # nominal, ensemble, two members
+    episode = {"deltas": deltas, "member_grip": np.array([[0.9, -0.9], [0.9, 0.8]]), "grip": np.array([0.0, 0.85]),
+               "errors": errors, "success": False}
+    stats = bench.summarise([episode])
+    assert stats["shrink_xyz"][:2] == [1.0, 0.0]
+    assert stats["gripper_split"] == 0.5  # the first step: one member closes, the other opens
+    assert stats["gripper_mid_ensemble"] == 0.5 and stats["gripper_mid_members"] == [0.0, 0.0]
+    assert stats["xyz_error"] == {"nominal": 0.3, "ensemble": 0.2, "members": [0.1, 0.3]}
+
+
+def test_a_refined_policy_exposes_the_window_it_refined(tiny_config):
+    env = make_env("spatial", 0, image_size=32)
+    policy = RefinedPolicy(BuiltinPolicyFactory("noisy-expert")(env), Refiner(tiny_config))
+    obs, _ = env.reset(seed=0, options={"init_state": 0})
+    policy.seed(0)
+    policy.select_action({**obs, "task": env.unwrapped.instruction})
+    window = policy.nominal_window
+    assert len(window) == tiny_config.chunk_size and all(np.array_equal(w, window[-1]) for w in window)
+    np.testing.assert_array_equal(window[-1], policy.last_nominal)

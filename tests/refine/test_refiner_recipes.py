@@ -93,7 +93,8 @@ def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the
         assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
     assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
     evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
-    assert len(evals) == 25  # the bare base, six ablations, eight DAgger refiners, two long ones, two DART, six seeds
+    assert len(evals) == 31  # the bare base, six ablations, eight DAgger refiners, two long ones, two DART, six seeds,
+    # and DART at two other noise levels (0.15 with four seeds, 0.5 with two)
     bare = evals.pop("eval_ablation_noisy_expert")
     for name, argv in evals.items():
         run = name.removeprefix("eval_ablation_")
@@ -155,3 +156,20 @@ def test_each_ensemble_is_its_four_seeds_on_the_episodes_of_its_rows():
             argv = _argv(name)
             assert [a for a in argv if a not in base] == ["--refiner", members, argv[argv.index("--out") + 1]], name
     assert "eval_ensemble_stage2_dart_nogate_perturbed" in {s.name for s in PIPELINE.stages}
+
+
+def test_dart_s_noise_levels_differ_from_it_in_the_level_and_the_seed_only():
+    dart = _recipe("stage2_dart_nogate")
+    for sigma, level in (("s15", 0.15), ("s50", 0.5)):
+        run = _recipe(f"stage2_dart_{sigma}_nogate")
+        assert _differences(to_dict(dart), to_dict(run)) == ["data.action_noise", "data_dir", "out"], sigma
+        assert run.data.action_noise == level and run.data.key() != dart.data.key()  # its own recording
+        for seed in (1, 2, 3) if sigma == "s15" else (1,):
+            other = _recipe(f"stage2_dart_{sigma}_nogate_seed{seed}")
+            assert _differences(to_dict(run), to_dict(other)) == ["out", "train.seed"] and other.train.seed == seed
+            assert other.data_dir == run.data_dir  # the same recording
+    bare = _argv("eval_noisy_expert_perturbed")
+    for run in ("stage2_dart_s15_nogate", *(f"stage2_dart_s15_nogate_seed{seed}" for seed in (1, 2, 3))):
+        argv = _argv(f"eval_{run}_perturbed")
+        assert [a for a in argv if a not in bare] == ["--refiner", f"{_recipe(run).out}/refiner",
+                                                      argv[argv.index("--out") + 1]], run
