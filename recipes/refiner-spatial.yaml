@@ -428,3 +428,22 @@ stages:
           --seed, "{eval_seed}", --workers, "{workers}", --image-size, "64", --perturb, all, --level, "{level}",
           --out, "{out}/eval/{run}_perturbed"]
     outputs: ["{out}/eval/{run}_perturbed/results.json"]
+  # Stage 2's action loss nearly linear (model.action_beta 0.05 against smooth-L1's 1.0, under which every action
+  # error of the suite is in the quadratic zone, which rewards small, hedged corrections): DART at 0.15 changed in
+  # that alone, on its recording, with seeds 0 and 1:
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dart_s15_beta05_nogate,eval_ablation_stage2_dart_s15_beta05_nogate
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dart_s15_beta05_nogate_seed1,eval_ablation_stage2_dart_s15_beta05_nogate_seed1
+  - name: "stage2_dart_s15_beta05_nogate{suffix}"
+    foreach: [{suffix: [""], seed: [0]}, {suffix: [_seed1], seed: [1]}]
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dart_s15_beta05_nogate{suffix}",
+          "init_from={out}/stage1/refiner", "data_dir={out}/stage2_dart_s15_nogate", "data.suite={suite}",
+          "data.episodes={train_episodes}", "train.steps={stage2_steps}", "model.use_gate=false",
+          "data.action_noise=0.15", "train.seed={seed}", "model.action_beta=0.05"]
+    outputs: ["{out}/stage2_dart_s15_beta05_nogate{suffix}/refiner"]
+  - name: "eval_ablation_{run}"
+    foreach: [{run: [stage2_dart_s15_beta05_nogate, stage2_dart_s15_beta05_nogate_seed1]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
+          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
+    outputs: ["{out}/eval/ablation_{run}/results.json"]

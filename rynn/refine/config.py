@@ -64,6 +64,9 @@ class RefinerConfig:
     lambda_gate: float = 0.01
     lambda_smooth: float = 0.1
     dim_weights: tuple[float, ...] = (1.0, 1.0, 1.0, 0.5, 0.5, 0.5, 1.0)
+    # smooth-L1's beta in the action loss: errors below it are penalised quadratically (0.5 x^2 / beta), above it
+    # linearly; at 1.0 every action error of the suite (|x| <= 2) is nearly in the quadratic zone
+    action_beta: float = 1.0
     depth_max: float = 3.0  # metres; depth targets are divided by it
 
     def __post_init__(self) -> None:
@@ -97,6 +100,8 @@ class RefinerConfig:
             _check(math.isfinite(value) and value >= 0, f"refiner {name} must be finite and >= 0, got {value}")
         _check(math.isfinite(self.gate_init_bias), f"refiner gate_init_bias must be finite, got {self.gate_init_bias}")
         _check(self.depth_max > 0, f"refiner depth_max must be > 0, got {self.depth_max}")
+        _check(math.isfinite(self.action_beta) and self.action_beta > 0,
+               f"refiner action_beta must be finite and > 0, got {self.action_beta}")
 
     @property
     def grid(self) -> int:

@@ -34,9 +34,10 @@ def region_loss(logits: torch.Tensor, target: torch.Tensor, valid: torch.Tensor)
 
 
 def action_loss(refined: torch.Tensor, expert: torch.Tensor, config: RefinerConfig) -> torch.Tensor:
-    """Dimension-weighted smooth-L1 between refined and expert chunks (B, K, A)."""
+    """Dimension-weighted smooth-L1 (beta: config.action_beta) between refined and expert chunks (B, K, A)."""
     w = refined.new_tensor(config.dim_weights)
-    return (F.smooth_l1_loss(refined, expert, reduction="none") * w).sum(-1).mean() / w.sum()
+    loss = F.smooth_l1_loss(refined, expert, reduction="none", beta=config.action_beta)
+    return (loss * w).sum(-1).mean() / w.sum()
 
 
 def stage2_loss(out: Refinement, expert: torch.Tensor, config: RefinerConfig) -> tuple[torch.Tensor, dict]:

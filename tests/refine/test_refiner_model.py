@@ -124,7 +124,21 @@ def test_a_folder_of_another_config_is_refused(tiny_config, tmp_path):
     ({"chunk_anchor": "middle"}, "'middle'"),
     ({"hidden": 30, "heads": 4}, r"hidden \(30\)"),
     ({"lambda_gate": -1.0}, "lambda_gate must be finite and >= 0, got -1.0"),
+    ({"action_beta": 0.0}, "action_beta must be finite and > 0, got 0.0"),
 ])
 def test_bad_config_values_are_named(bad, message):
     with pytest.raises(ConfigError, match=message):
         RefinerConfig.from_dict(bad)
+
+
+def test_the_action_loss_is_quadratic_below_its_beta_and_linear_above(tiny_config):
+    import dataclasses
+
+    from rynn.refine.losses import action_loss
+
+    expert = torch.zeros(1, 2, tiny_config.action_dim)
+    refined = torch.full_like(expert, 0.2)  # every error 0.2
+    quadratic = action_loss(refined, expert, tiny_config)  # beta 1: 0.5 * 0.2^2 / 1
+    linear = action_loss(refined, expert, dataclasses.replace(tiny_config, action_beta=0.05))  # 0.2 - 0.025
+    torch.testing.assert_close(quadratic, torch.tensor(0.02))
+    torch.testing.assert_close(linear, torch.tensor(0.175))

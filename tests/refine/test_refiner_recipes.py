@@ -93,8 +93,8 @@ def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the
         assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
     assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
     evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
-    assert len(evals) == 31  # the bare base, six ablations, eight DAgger refiners, two long ones, two DART, six seeds,
-    # and DART at two other noise levels (0.15 with four seeds, 0.5 with two)
+    assert len(evals) == 33  # the bare base, six ablations, eight DAgger refiners, two long ones, two DART, six seeds,
+    # DART at two other noise levels (0.15 with four seeds, 0.5 with two), and 0.15 with a nearly linear loss (two)
     bare = evals.pop("eval_ablation_noisy_expert")
     for name, argv in evals.items():
         run = name.removeprefix("eval_ablation_")
@@ -173,3 +173,10 @@ def test_dart_s_noise_levels_differ_from_it_in_the_level_and_the_seed_only():
         argv = _argv(f"eval_{run}_perturbed")
         assert [a for a in argv if a not in bare] == ["--refiner", f"{_recipe(run).out}/refiner",
                                                       argv[argv.index("--out") + 1]], run
+
+
+def test_the_linear_loss_runs_are_dart_at_0_15_changed_in_the_loss_s_beta_only():
+    for suffix in ("", "_seed1"):
+        base, run = _recipe(f"stage2_dart_s15_nogate{suffix}"), _recipe(f"stage2_dart_s15_beta05_nogate{suffix}")
+        assert _differences(to_dict(base), to_dict(run)) == ["model.action_beta", "out"], suffix
+        assert run.model["action_beta"] == 0.05 and run.data_dir == base.data_dir  # the same recording
