@@ -37,8 +37,9 @@ from shadow_expert import parse_range  # noqa: E402
 MID = 0.5  # |gripper command| below this leaves the fingers between half open and half closed
 
 
-def episode_stats(env, policy, members, init_state: int, seed: int) -> dict:
-    """One episode of `policy` (a RefinedPolicy over an ensemble); each member's executed-step correction."""
+def episode_stats(env, policy, members, init_state: int, seed: int, max_steps: int | None = None) -> dict:
+    """One episode of `policy` (a RefinedPolicy over an ensemble), or its first `max_steps`; each member's
+    executed-step correction."""
     from rynn.constants import TASK
     from rynn.eval.episode import seed_everything
     from rynn.refine.policy import refine_chunk
@@ -65,7 +66,7 @@ def episode_stats(env, policy, members, init_state: int, seed: int) -> dict:
         errors.append([np.abs(v[:3] - label).mean() for v in (window[-1], action, *refined)])
         return action
 
-    outcome = run_steps(env, act, obs)
+    outcome = run_steps(env, act, obs, max_steps=max_steps)
     return {"deltas": np.stack(deltas), "member_grip": np.stack(member_grip), "grip": np.array(executed_grip),
             "errors": np.array(errors), "success": bool(outcome.success)}
 

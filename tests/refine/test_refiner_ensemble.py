@@ -115,3 +115,18 @@ def test_a_refined_policy_exposes_the_window_it_refined(tiny_config):
     window = policy.nominal_window
     assert len(window) == tiny_config.chunk_size and all(np.array_equal(w, window[-1]) for w in window)
     np.testing.assert_array_equal(window[-1], policy.last_nominal)
+
+
+def test_the_ensemble_benchmark_s_members_average_to_the_executed_action(tiny_config):
+    """Each member refines the very window and observation the ensemble refined: their mean is what was executed."""
+    from fixtures.benchmark_scripts import load_benchmark
+
+    bench = load_benchmark("refiner_ensemble")
+    config = dataclasses.replace(tiny_config, image_size=32)
+    members = [_member(config, s, scale=0.05) for s in (0, 1)]
+    env = make_env("spatial", 0, image_size=32)
+    policy = RefinedPolicy(BuiltinPolicyFactory("noisy-expert")(env), RefinerEnsemble(members))
+    episode = bench.episode_stats(env, policy, members, init_state=0, seed=3, max_steps=4)
+    assert episode["deltas"].shape == (4, 2, config.action_dim) and episode["errors"].shape == (4, 4)
+    np.testing.assert_allclose(episode["member_grip"].mean(1), episode["grip"], atol=1e-6)
+    assert np.abs(episode["deltas"]).max() > 0  # the members do correct
