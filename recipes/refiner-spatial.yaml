@@ -447,3 +447,24 @@ stages:
           --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
           --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
     outputs: ["{out}/eval/ablation_{run}/results.json"]
+  # Early gripper shifts drawn as the noisy-expert base makes them (data.errors.early: motion, rynn/refine/errors.py):
+  # the motion |d| steps late and the gripper current, where the default form reads the gripper |d| steps ahead
+  # of current motion. Over the four DART-0.15 seeds no refiner solved a held-out episode whose base has d <= -2
+  # (0 of 24 a seed). DART at 0.15 changed in that alone, on its recording, seeds 0-3:
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dart_s15_motion_nogate,eval_ablation_stage2_dart_s15_motion_nogate
+  - name: "stage2_dart_s15_motion_nogate{suffix}"
+    foreach: [{suffix: [""], seed: [0]}, {suffix: [_seed1], seed: [1]}, {suffix: [_seed2], seed: [2]},
+              {suffix: [_seed3], seed: [3]}]
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dart_s15_motion_nogate{suffix}",
+          "init_from={out}/stage1/refiner", "data_dir={out}/stage2_dart_s15_nogate", "data.suite={suite}",
+          "data.episodes={train_episodes}", "train.steps={stage2_steps}", "model.use_gate=false",
+          "data.action_noise=0.15", "train.seed={seed}", "data.errors.early=motion"]
+    outputs: ["{out}/stage2_dart_s15_motion_nogate{suffix}/refiner"]
+  - name: "eval_ablation_{run}"
+    foreach: [{run: [stage2_dart_s15_motion_nogate, stage2_dart_s15_motion_nogate_seed1,
+                     stage2_dart_s15_motion_nogate_seed2, stage2_dart_s15_motion_nogate_seed3]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
+          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
+    outputs: ["{out}/eval/ablation_{run}/results.json"]

@@ -321,7 +321,8 @@ class RefinerData:
             if rng.random() < errors.clean_prob:
                 nominal.append(actions[index].copy())
             else:
-                nominal.append(perturb_window(actions, index, ActionErrors.draw(errors, rng), errors.noise, rng))
+                nominal.append(perturb_window(actions, index, ActionErrors.draw(errors, rng), errors.noise, rng,
+                                              errors.early))
         out = self._observations(steps)
         out["expert"], out["nominal"] = np.stack(expert).astype(np.float32), np.stack(nominal).astype(np.float32)
         if self.base is not None:

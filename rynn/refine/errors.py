@@ -7,6 +7,14 @@ Three kinds, all seeded by the caller's generator:
 - scale: every motion dimension multiplied by one U(1 - scale, 1 + scale) factor per dimension;
 - gripper shift: gripper changes moved by d in [-gripper_shift, gripper_shift] steps, d > 0 late, d < 0 early.
 Plus small iid Gaussian noise (`noise`) on the motion dimensions.
+
+An early shift can be drawn two ways (`early`), the same relative timing anchored differently:
+- `gripper` (the default, as before): the motion is the expert's at the chunk's steps and the gripper is read |d|
+  steps ahead of it;
+- `motion`: the gripper is the expert's at the chunk's steps and the motion is read |d| steps behind it (zero
+  before the episode starts), as the `noisy-expert` base makes it, since a causal base cannot read the expert's
+  future. In closed loop that base's control is then |d| steps late, and its deadbeat steps overshoot: no refiner
+  trained on the `gripper` form solved a held-out episode with d <= -2 (docs/RESULTS.md section 8).
 """
 
 from __future__ import annotations
@@ -18,6 +26,7 @@ import numpy as np
 from rynn.constants import ACTION_DIM, GRIPPER, MOTION_DIMS
 
 TRANSLATION, ROTATION = list(MOTION_DIMS[:3]), list(MOTION_DIMS[3:])
+EARLY_FORMS = ("gripper", "motion")
 
 
 @dataclass(frozen=True)
@@ -30,6 +39,7 @@ class ActionErrorConfig:
     gripper_shift: int = 3
     noise: float = 0.02
     clean_prob: float = 0.15  # stage 2 only: the share of chunks left as the expert's, so the gate learns to stay shut
+    early: str = "gripper"  # stage 2 only: how an early shift is drawn, one of EARLY_FORMS (module docstring)
 
     def __post_init__(self) -> None:
         for name in ("offset", "rotation_offset", "scale", "noise"):
@@ -41,6 +51,8 @@ class ActionErrorConfig:
             raise ValueError(f"action error gripper_shift must be >= 0 steps, got {self.gripper_shift}")
         if not 0 <= self.clean_prob <= 1:
             raise ValueError(f"action error clean_prob must be in [0, 1], got {self.clean_prob}")
+        if self.early not in EARLY_FORMS:
+            raise ValueError(f"action error early must be one of {EARLY_FORMS}, got {self.early!r}")
 
 
 @dataclass(frozen=True)
@@ -66,11 +78,21 @@ class ActionErrors:
 
 
 def perturb_window(actions: np.ndarray, index: np.ndarray, errors: ActionErrors, noise: float,
-                   rng: np.random.Generator) -> np.ndarray:
+                   rng: np.random.Generator, early: str = "gripper") -> np.ndarray:
     """A nominal chunk from an expert episode's actions (T, A) at steps `index` (K,): motion errors, the gripper
-    read `errors.shift` steps earlier (late) or later (early), clipped to the episode, and motion noise."""
-    chunk = errors.motion(actions[index])  # (K, A)
-    src = np.clip(index - errors.shift, 0, len(actions) - 1)
-    chunk[:, GRIPPER] = actions[src, GRIPPER]
+    read `errors.shift` steps earlier (late) or later (early), clipped to the episode, and motion noise. With
+    `early='motion'` an early shift reads the motion |d| steps earlier instead, zero before the episode starts
+    (the noisy-expert base's form, module docstring)."""
+    if early not in EARLY_FORMS:
+        raise ValueError(f"early must be one of {EARLY_FORMS}, got {early!r}")
+    if errors.shift < 0 and early == "motion":
+        src = index + errors.shift  # |d| steps behind
+        source = np.where((src >= 0)[:, None], actions[np.clip(src, 0, len(actions) - 1)], 0.0)
+        chunk = errors.motion(source)
+        chunk[:, GRIPPER] = actions[index, GRIPPER]
+    else:
+        chunk = errors.motion(actions[index])  # (K, A)
+        src = np.clip(index - errors.shift, 0, len(actions) - 1)
+        chunk[:, GRIPPER] = actions[src, GRIPPER]
     chunk[:, list(MOTION_DIMS)] += rng.normal(0.0, noise, (len(index), len(MOTION_DIMS))).astype(np.float32)
     return chunk

@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from rynn.cli.eval import main
 from rynn.eval.policies import BuiltinPolicyFactory
@@ -63,3 +64,46 @@ def test_an_untrained_refined_policy_acts_like_its_base():
     assert np.abs(refined.last_nominal - b[-1]).max() < 1e-3  # the base's action at the last step
     refined.reset()
     assert refined.last_nominal is None
+
+
+class _Replay:
+    """An 'expert' replaying fixed actions, one a call (the noisy expert's errors act on what it says)."""
+
+    def __init__(self, actions: np.ndarray) -> None:
+        self.actions, self.t = actions, 0
+
+    def reset(self) -> None:
+        self.t = 0
+
+    def select_action(self, observation) -> np.ndarray:
+        self.t += 1
+        return self.actions[self.t - 1].copy()
+
+
+@pytest.mark.parametrize("shift", [-3, -1, 0, 2])
+def test_synthetic_errors_of_the_motion_form_are_the_noisy_experts_windows(shift):
+    """errors.early='motion' draws what the noisy-expert base executes: for an early shift the motion |d| steps
+    late (zero before the start) and the gripper current; for other shifts both forms are the base's."""
+    from rynn.refine.errors import ActionErrorConfig, ActionErrors, perturb_window
+    from rynn.refine.noisy_expert import NoisyExpert
+
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (30, 7)).astype(np.float32)
+    actions[:, -1] = np.where(np.arange(30) < 12, -1.0, 1.0)  # one close at step 12
+    noisy = NoisyExpert(_Replay(actions), ActionErrorConfig(noise=0.0))
+    noisy.errors = ActionErrors(noisy.errors.offset, noisy.errors.scale, shift)
+    executed = np.stack([noisy.select_action(None) for _ in range(30)])
+    index = np.arange(10, 18)
+    window = perturb_window(actions, index, noisy.errors, 0.0, rng, early="motion")
+    np.testing.assert_allclose(window, executed[index], atol=1e-6)
+    start = perturb_window(actions, np.zeros(8, int), noisy.errors, 0.0, rng, early="motion")
+    np.testing.assert_allclose(start[-1], executed[0], atol=1e-6)  # before the start: the offset alone
+    old = perturb_window(actions, index, noisy.errors, 0.0, rng, early="gripper")
+    assert np.allclose(old, window) == (shift >= 0)
+
+
+def test_an_unknown_early_form_is_refused():
+    from rynn.refine.errors import ActionErrorConfig
+
+    with pytest.raises(ValueError, match="early must be one of"):
+        ActionErrorConfig(early="late")

@@ -93,8 +93,9 @@ def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the
         assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
     assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
     evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
-    assert len(evals) == 33  # the bare base, six ablations, eight DAgger refiners, two long ones, two DART, six seeds,
+    assert len(evals) == 37  # the bare base, six ablations, eight DAgger refiners, two long ones, two DART, six seeds,
     # DART at two other noise levels (0.15 with four seeds, 0.5 with two), and 0.15 with a nearly linear loss (two)
+    # and with early shifts in the noisy expert's form (four)
     bare = evals.pop("eval_ablation_noisy_expert")
     for name, argv in evals.items():
         run = name.removeprefix("eval_ablation_")
@@ -180,3 +181,11 @@ def test_the_linear_loss_runs_are_dart_at_0_15_changed_in_the_loss_s_beta_only()
         base, run = _recipe(f"stage2_dart_s15_nogate{suffix}"), _recipe(f"stage2_dart_s15_beta05_nogate{suffix}")
         assert _differences(to_dict(base), to_dict(run)) == ["model.action_beta", "out"], suffix
         assert run.model["action_beta"] == 0.05 and run.data_dir == base.data_dir  # the same recording
+
+
+def test_the_motion_form_runs_are_dart_at_0_15_changed_in_how_early_shifts_are_drawn_only():
+    for suffix in ("", "_seed1", "_seed2", "_seed3"):
+        base, run = _recipe(f"stage2_dart_s15_nogate{suffix}"), _recipe(f"stage2_dart_s15_motion_nogate{suffix}")
+        assert _differences(to_dict(base), to_dict(run)) == ["data.errors.early", "out"], suffix
+        assert run.data.errors.early == "motion" and base.data.errors.early == "gripper"
+        assert run.data_dir == base.data_dir and run.data.key() == base.data.key()  # the same recording
