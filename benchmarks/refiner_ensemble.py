@@ -59,7 +59,8 @@ def episode_stats(env, policy, members, init_state: int, seed: int, max_steps: i
         label = np.asarray(labeller.select_action(obs))[:3]
         action = policy.select_action(observation)
         window = np.stack(policy.nominal_window)
-        refined = np.stack([refine_chunk(m, observation, window)[-1] for m in members])  # (M, A)
+        refined = np.stack([refine_chunk(m, observation, window, window_states=policy.window_states)[-1]
+                            for m in members])  # (M, A)
         deltas.append(refined - window[-1])
         member_grip.append(refined[:, -1])
         executed_grip.append(action[-1])

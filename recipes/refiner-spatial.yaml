@@ -34,6 +34,7 @@ vars:
   dagger_cut_steps: 60           # stage2_dagger_noisy_agg_cut: every recorded episode cut after this many steps
   rynn_episodes: 10              # per task: init states 40-49, the ladder's 100 held-out episodes
   ablation_episodes: 10          # per task: the ablations' evaluations on init states 40-49, 100 episodes
+  first_validation: 30           # seed selection's validation episodes: init states 30-39, used by no training
   stage3_suite: object           # stage 3's held-out suite: only the adapter tunes on its trajectories
   stage3_episodes: 10            # per task: 100 trajectories (init states 0-9)
   stage3_steps: 200
@@ -464,6 +465,45 @@ stages:
   - name: "eval_ablation_{run}"
     foreach: [{run: [stage2_dart_s15_motion_nogate, stage2_dart_s15_motion_nogate_seed1,
                      stage2_dart_s15_motion_nogate_seed2, stage2_dart_s15_motion_nogate_seed3]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
+          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]
+    outputs: ["{out}/eval/ablation_{run}/results.json"]
+  # Seed selection on validation episodes: each of DART-0.15's four seeds on init states 30-39 (no training uses
+  # them), and the seed with the most successes there (ties: the lowest) is the recipe's refiner, reported on the
+  # held-out 40-49, clean and at level 2, from the evaluations above (benchmarks/select_refiner.py):
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only eval_validation_stage2_dart_s15_nogate,eval_validation_stage2_dart_s15_nogate_seed1,eval_validation_stage2_dart_s15_nogate_seed2,eval_validation_stage2_dart_s15_nogate_seed3,select_stage2_dart_s15_nogate
+  - name: "eval_validation_{run}"
+    foreach: [{run: [stage2_dart_s15_nogate, stage2_dart_s15_nogate_seed1, stage2_dart_s15_nogate_seed2,
+                     stage2_dart_s15_nogate_seed3]}]
+    run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
+          --episodes, "{ablation_episodes}", --first-init-state, "{first_validation}", --seed, "{eval_seed}",
+          --workers, "{workers}", --image-size, "64", --out, "{out}/eval/validation_{run}"]
+    outputs: ["{out}/eval/validation_{run}/results.json"]
+  - name: select_stage2_dart_s15_nogate
+    run: [python, benchmarks/select_refiner.py,
+          --validation, "{out}/eval/validation_stage2_dart_s15_nogate/results.json,{out}/eval/validation_stage2_dart_s15_nogate_seed1/results.json,{out}/eval/validation_stage2_dart_s15_nogate_seed2/results.json,{out}/eval/validation_stage2_dart_s15_nogate_seed3/results.json",
+          --heldout, "{out}/eval/ablation_stage2_dart_s15_nogate/results.json,{out}/eval/ablation_stage2_dart_s15_nogate_seed1/results.json,{out}/eval/ablation_stage2_dart_s15_nogate_seed2/results.json,{out}/eval/ablation_stage2_dart_s15_nogate_seed3/results.json",
+          --perturbed, "{out}/eval/stage2_dart_s15_nogate_perturbed/results.json,{out}/eval/stage2_dart_s15_nogate_seed1_perturbed/results.json,{out}/eval/stage2_dart_s15_nogate_seed2_perturbed/results.json,{out}/eval/stage2_dart_s15_nogate_seed3_perturbed/results.json",
+          --bare, "{out}/eval/ablation_noisy_expert/results.json", --bare-perturbed,
+          "{out}/eval/noisy_expert_perturbed/results.json", --json, "{out}/eval/select_stage2_dart_s15_nogate.json"]
+    outputs: ["{out}/eval/select_stage2_dart_s15_nogate.json"]
+  # The state window (model.state_window): each nominal action of the window with the state it was taken at, as
+  # its difference from the current one, so a base whose motion lags (the early shifts) shows how far the arm
+  # moved since. DART at 0.15 changed in that alone, on its recording:
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dart_s15_window_nogate,eval_ablation_stage2_dart_s15_window_nogate
+  - name: "stage2_dart_s15_window_nogate{suffix}"
+    foreach: [{suffix: [""], seed: [0]}, {suffix: [_seed1], seed: [1]}, {suffix: [_seed2], seed: [2]},
+              {suffix: [_seed3], seed: [3]}]
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dart_s15_window_nogate{suffix}",
+          "init_from={out}/stage1/refiner", "data_dir={out}/stage2_dart_s15_nogate", "data.suite={suite}",
+          "data.episodes={train_episodes}", "train.steps={stage2_steps}", "model.use_gate=false",
+          "data.action_noise=0.15", "train.seed={seed}", "model.state_window=true"]
+    outputs: ["{out}/stage2_dart_s15_window_nogate{suffix}/refiner"]
+  - name: "eval_ablation_{run}"
+    foreach: [{run: [stage2_dart_s15_window_nogate, stage2_dart_s15_window_nogate_seed1,
+                     stage2_dart_s15_window_nogate_seed2, stage2_dart_s15_window_nogate_seed3]}]
     run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
           --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
           --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]

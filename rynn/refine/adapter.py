@@ -55,6 +55,21 @@ def _rynn_converters(config: RefinerConfig) -> tuple[AffineConverter, AffineConv
 
 
 CONVERTERS = {"rynn": _rynn_converters}
+WINDOW_DELTA_CLIP = 8.0  # state differences beyond this many steps' worth are clipped (an axis-angle wrap)
+
+
+def _rynn_step_scale(config: RefinerConfig) -> tuple[float, ...]:
+    """What one step of the rynn suite moves each state entry at most: POS_SCALE m, ROT_SCALE rad, and the fingers'
+    half range (m): the state window's differences are read in these units."""
+    from rynn.sim.env import POS_SCALE, ROT_SCALE, STATE_HIGH, STATE_LOW
+
+    if config.state_dim != len(STATE_HIGH):
+        raise ValueError(f"the rynn state window expects state_dim {len(STATE_HIGH)}, got {config.state_dim}")
+    fingers = float((STATE_HIGH[6] - STATE_LOW[6]) / 2.0)
+    return (POS_SCALE,) * 3 + (ROT_SCALE,) * 3 + (fingers, fingers)
+
+
+STEP_SCALES = {"rynn": _rynn_step_scale}
 
 
 def converters(config: RefinerConfig) -> tuple[AffineConverter, AffineConverter]:
@@ -97,6 +112,9 @@ class BenchmarkAdapter(nn.Module):
         d = config.hidden
         self.action_calibration = mlp(config.action_dim, d, d)
         self.state_calibration = mlp(config.state_dim, d, d)
+        if config.state_window:
+            step = torch.tensor(STEP_SCALES[config.benchmark](config), dtype=torch.float32)
+            self.register_buffer("step_scale", step, persistent=False)
 
     def canonical_action(self, actions: torch.Tensor) -> torch.Tensor:
         """Native actions (..., A) -> canonical (..., A)."""
@@ -105,6 +123,15 @@ class BenchmarkAdapter(nn.Module):
     def native_action(self, actions: torch.Tensor) -> torch.Tensor:
         """Canonical actions (..., A) -> native (..., A), for execution."""
         return self.action_converter.to_native(actions)
+
+    def window_delta(self, window_states: torch.Tensor, state: torch.Tensor) -> torch.Tensor:
+        """The window's native states (B, K, S) as differences from the current state (B, S), in steps' worth of
+        each entry's largest per-step change (clipped to +-WINDOW_DELTA_CLIP)."""
+        if window_states.ndim != 3 or window_states.shape[-1] != self.config.state_dim:
+            raise ValueError(f"expected window states (B, K, {self.config.state_dim}), got shape "
+                             f"{tuple(window_states.shape)}")
+        delta = (window_states - state[:, None]) / self.step_scale
+        return delta.clamp(-WINDOW_DELTA_CLIP, WINDOW_DELTA_CLIP)
 
     def forward(self, actions: torch.Tensor, state: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(F^a (B, K, D), F^s (B, D)) of native actions (B, K, A) and native states (B, S)."""

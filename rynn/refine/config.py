@@ -35,6 +35,8 @@ class RefinerConfig:
     `start` for bases that predict a chunk from one observation (RynnPolicy.predict_action_chunk), `end` for
     step-wise bases (the experts), whose chunk is the window of their last K actions (rynn.refine.policy).
     bound (s): the largest correction per dimension; |A_refined - A_nominal| <= s holds by construction.
+    state_window: each step of the nominal window also carries the state the base acted from, as its difference
+        from the current state (chunk_anchor 'end' only): how far the arm moved since each nominal action.
     gate_init_bias: the gate MLP's last bias (gamma = sigmoid of it at init, about 0.12 at -2); an untrained
         refiner is the identity through its zeroed residual head, not through a closed gate.
     """
@@ -61,6 +63,7 @@ class RefinerConfig:
     gate_init_bias: float = -2.0
     use_gate: bool = True  # False: the ablation without the gate (gamma = 1)
     use_regions: bool = True  # False: the ablation without region tokens (C = G)
+    state_window: bool = False  # True: the window's states join the action encoder (see the class docstring)
     lambda_gate: float = 0.01
     lambda_smooth: float = 0.1
     dim_weights: tuple[float, ...] = (1.0, 1.0, 1.0, 0.5, 0.5, 0.5, 1.0)
@@ -76,6 +79,9 @@ class RefinerConfig:
             _check(getattr(self, name) > 0, f"refiner {name} must be > 0, got {getattr(self, name)}")
         _check(self.chunk_anchor in CHUNK_ANCHORS,
                f"refiner chunk_anchor must be one of {CHUNK_ANCHORS}, got {self.chunk_anchor!r}")
+        _check(not self.state_window or self.chunk_anchor == "end",
+               "refiner state_window needs chunk_anchor 'end' (a window of past steps, each with its state), got "
+               f"{self.chunk_anchor!r}")
         self.views = tuple(self.views)
         _check(len(self.views) > 0 and len(set(self.views)) == len(self.views),
                f"refiner views must be distinct and at least one, got {list(self.views)}")

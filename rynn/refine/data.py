@@ -305,12 +305,13 @@ class RefinerData:
         c = self.config
         steps = rng.integers(0, len(self), batch)
         offsets = np.arange(c.chunk_size) - (c.chunk_size - 1 if c.chunk_anchor == "end" else 0)
-        expert, nominal, from_base = [], [], []
+        expert, nominal, from_base, windows = [], [], [], []
         for step in steps:
             e = self.episode_of_step[step]
             start, length = self.starts[e], self.arrays["lengths"][e]
             actions = self.arrays["action"][start:start + length]  # (T, A)
             index = np.clip(step - start + offsets, 0, length - 1)  # (K,), the episode's edges repeated
+            windows.append(start + index)
             expert.append(actions[index])
             if self.base is not None:
                 window = self.base[step] if c.chunk_anchor == "start" else self.base[start + index]
@@ -325,6 +326,8 @@ class RefinerData:
                                               errors.early))
         out = self._observations(steps)
         out["expert"], out["nominal"] = np.stack(expert).astype(np.float32), np.stack(nominal).astype(np.float32)
+        if c.state_window:  # the state each window step was taken at (B, K, S), the episode's edges repeated
+            out["window_states"] = self.arrays["state"][np.stack(windows)].astype(np.float32)
         if self.base is not None:
             out["from_base"] = np.asarray(from_base)
         return out

@@ -144,9 +144,14 @@ class ActionEncoder(nn.Module):
         self.dynamics = nn.Linear(config.action_dim + 3, config.hidden)
         self.pos = nn.Parameter(torch.randn(config.chunk_size, config.hidden) * 0.02)
         self.layers = encoder_stack(config, config.temporal_layers)
+        if config.state_window:  # each step's state, relative to the current one (BenchmarkAdapter.window_delta)
+            self.window = nn.Linear(config.state_dim, config.hidden)
 
-    def forward(self, canonical: torch.Tensor, f_a: torch.Tensor, f_s: torch.Tensor) -> torch.Tensor:
-        """canonical (B, K, A), f_a (B, K, D), f_s (B, D) -> (B, K, D)."""
+    def forward(self, canonical: torch.Tensor, f_a: torch.Tensor, f_s: torch.Tensor,
+                window_delta: torch.Tensor | None = None) -> torch.Tensor:
+        """canonical (B, K, A), f_a (B, K, D), f_s (B, D), window_delta (B, K, S) with state_window -> (B, K, D)."""
         feats = torch.cat([canonical, action_dynamics(canonical)], dim=-1)  # (B, K, A + 3)
         x = self.dynamics(feats) + f_a + f_s[:, None] + self.pos[: canonical.shape[1]]
+        if window_delta is not None:
+            x = x + self.window(window_delta)
         return self.layers(x)

@@ -130,14 +130,24 @@ class Refiner(nn.Module):
         text, pad = self.text(text_ids)
         return Context(geometry, self.region_qformer(geometry, text, pad))
 
-    def refine_with(self, context: Context, nominal: torch.Tensor, state: torch.Tensor) -> Refinement:
-        """Refine native nominal chunks (B, K, A) given the encoded context and native states (B, S)."""
+    def refine_with(self, context: Context, nominal: torch.Tensor, state: torch.Tensor,
+                    window_states: torch.Tensor | None = None) -> Refinement:
+        """Refine native nominal chunks (B, K, A) given the encoded context and native states (B, S); with
+        `state_window`, `window_states` (B, K, S) are the states each nominal action was taken at (a refiner
+        without it ignores them)."""
         c = self.config
         if nominal.ndim != 3 or nominal.shape[-1] != c.action_dim or not 1 <= nominal.shape[1] <= c.chunk_size:
             raise ValueError(f"expected nominal chunks (B, K<={c.chunk_size}, {c.action_dim}), "
                              f"got shape {tuple(nominal.shape)}")
         f_a, f_s = self.adapter(nominal, state)
-        tokens = self.action_encoder(self.adapter.canonical_action(nominal), f_a, f_s)  # T (B, K, D)
+        delta = None
+        if c.state_window:
+            if window_states is None or window_states.shape[:2] != nominal.shape[:2]:
+                got = None if window_states is None else tuple(window_states.shape)
+                raise ValueError(f"this refiner reads the window's states (state_window): expected window_states "
+                                 f"({nominal.shape[0]}, {nominal.shape[1]}, {c.state_dim}), got {got}")
+            delta = self.adapter.window_delta(window_states, state)
+        tokens = self.action_encoder(self.adapter.canonical_action(nominal), f_a, f_s, delta)  # T (B, K, D)
         ctx = torch.cat([context.geometry, context.regions], 1) if c.use_regions else context.geometry  # C
         for block in self.blocks:
             tokens = block(tokens, ctx)  # F (B, K, D)
@@ -149,8 +159,8 @@ class Refiner(nn.Module):
         return Refinement(nominal + gate * residual, gate, residual)  # (4)
 
     def forward(self, images: torch.Tensor, text_ids: torch.Tensor, nominal: torch.Tensor,
-                state: torch.Tensor) -> Refinement:
-        return self.refine_with(self.encode(images, text_ids), nominal, state)
+                state: torch.Tensor, window_states: torch.Tensor | None = None) -> Refinement:
+        return self.refine_with(self.encode(images, text_ids), nominal, state, window_states)
 
     def adapter_parameters(self) -> list[nn.Parameter]:
         """The benchmark adapter's MLP calibrations: the only parameters stage 3 trains."""
@@ -164,7 +174,7 @@ class Refiner(nn.Module):
 # The config fields every member of an ensemble must share: what the view adapter, the text encoding and the
 # policy wrapper read from `ensemble.config`, and the bound s the average keeps.
 INTERFACE_FIELDS = ("benchmark", "chunk_size", "chunk_anchor", "action_dim", "state_dim", "views", "image_size",
-                    "text_len", "bound")
+                    "text_len", "bound", "state_window")
 
 
 class RefinerEnsemble(nn.Module):
@@ -186,8 +196,9 @@ class RefinerEnsemble(nn.Module):
         self.config = first
 
     def forward(self, images: torch.Tensor, text_ids: torch.Tensor, nominal: torch.Tensor,
-                state: torch.Tensor) -> Refinement:
-        delta = torch.stack([m(images, text_ids, nominal, state).refined - nominal for m in self.members]).mean(0)
+                state: torch.Tensor, window_states: torch.Tensor | None = None) -> Refinement:
+        delta = torch.stack([m(images, text_ids, nominal, state, window_states).refined - nominal
+                             for m in self.members]).mean(0)
         return Refinement(nominal + delta, torch.ones_like(nominal), delta)
 
 

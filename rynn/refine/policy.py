@@ -8,7 +8,8 @@ How the nominal chunk is formed depends on the refiner's `chunk_anchor` (rynn.re
 - `end` (step-wise bases such as the experts, which give one closed-loop action per call and cannot plan ahead
   without stepping the simulator): every step the base's action joins a window of its last K actions (the first
   action repeated before the episode's start, as in training); the window is refined given the current
-  observation and its last, current, step is executed. Each step is then one refined chunk.
+  observation and its last, current, step is executed. Each step is then one refined chunk. A refiner with
+  `state_window` also gets the state each of those K actions was taken at (the first repeated likewise).
 
 The base's and the refiner's seconds per chunk are kept in `latency_parts_s` (the evaluation report lists them
 beside the per-chunk latency of the whole call).
@@ -68,11 +69,17 @@ class RefinedPolicy:
         """The base's last K actions, oldest first, as refined at the last step (chunk_anchor 'end')."""
         return list(self._window)
 
+    @property
+    def window_states(self) -> np.ndarray | None:
+        """The states of the window's steps (K, S), oldest first, with state_window; else None."""
+        return np.stack(self._states) if self.config.state_window and self._states else None
+
     def reset(self) -> None:
         """Reset the base and forget the queue, the window and the episode's latencies."""
         self.base.reset()
         self._queue: deque[np.ndarray] = deque()
         self._window: deque[np.ndarray] = deque(maxlen=self.config.chunk_size)
+        self._states: deque[np.ndarray] = deque(maxlen=self.config.chunk_size)  # the window's states (state_window)
         self.latency_parts_s: dict[str, list[float]] = {BASE: [], REFINER: []}
 
     def select_action(self, observation: Mapping[str, Any]) -> np.ndarray:
@@ -88,16 +95,20 @@ class RefinedPolicy:
             return self._queue.popleft()
         start = time.perf_counter()
         action = np.asarray(self.base.select_action(observation), dtype=np.float32)
+        state = np.asarray(observation["state"], np.float32)[: self.config.state_dim]
         if not self._window:
             self._window.extend([action] * (self.config.chunk_size - 1))
+            self._states.extend([state] * (self.config.chunk_size - 1))
         self._window.append(action)
-        return self._refine(observation, np.stack(self._window), start)[-1]
+        self._states.append(state)
+        return self._refine(observation, np.stack(self._window), start, self.window_states)[-1]
 
     @torch.no_grad()
-    def _refine(self, observation: Mapping[str, Any], chunk: np.ndarray, start: float) -> np.ndarray:
+    def _refine(self, observation: Mapping[str, Any], chunk: np.ndarray, start: float,
+                window_states: np.ndarray | None = None) -> np.ndarray:
         """Refine one nominal chunk (K, A) -> (K, A), timing the base (since `start`) and the refiner."""
         mid = time.perf_counter()
-        refined = refine_chunk(self.refiner, observation, chunk, self.device)
+        refined = refine_chunk(self.refiner, observation, chunk, self.device, window_states)
         end = time.perf_counter()
         self.latency_parts_s[BASE].append(mid - start)
         self.latency_parts_s[REFINER].append(end - mid)
@@ -107,8 +118,9 @@ class RefinedPolicy:
 
 @torch.no_grad()
 def refine_chunk(refiner: Refiner | RefinerEnsemble, observation: Mapping[str, Any], chunk: np.ndarray,
-                 device: torch.device | str = "cpu") -> np.ndarray:
-    """One observation (views (H, W, 3), `state`, `task`) and its nominal chunk (K, A) -> the refined chunk."""
+                 device: torch.device | str = "cpu", window_states: np.ndarray | None = None) -> np.ndarray:
+    """One observation (views (H, W, 3), `state`, `task`) and its nominal chunk (K, A) -> the refined chunk;
+    `window_states` (K, S): the states the chunk's actions were taken at (a refiner with state_window needs them)."""
     c = refiner.config
     if TASK not in observation:
         raise KeyError(f"the refiner needs the instruction under {TASK!r}; got keys {sorted(observation)}")
@@ -117,7 +129,9 @@ def refine_chunk(refiner: Refiner | RefinerEnsemble, observation: Mapping[str, A
     state = torch.as_tensor(np.asarray(observation["state"], np.float32)[None, : c.state_dim], device=device)
     text = torch.as_tensor(encode_text([str(observation[TASK])], c.text_len), device=device)
     nominal = torch.as_tensor(chunk[None], dtype=torch.float32, device=device)  # (1, K, A)
-    return refiner(images, text, nominal, state).refined[0].cpu().numpy()
+    window = None if window_states is None else torch.as_tensor(
+        np.asarray(window_states, np.float32)[None, :, : c.state_dim], device=device)
+    return refiner(images, text, nominal, state, window).refined[0].cpu().numpy()
 
 
 @lru_cache(maxsize=2)

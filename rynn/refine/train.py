@@ -40,6 +40,7 @@ from rynn.refine.model import Refiner, is_refiner_folder, load_refiner, save_ref
 
 STAGES = (1, 2, 3)
 REFINER_DIR, STATE_FILE, RECIPE_FILE = "refiner", "train_state.pt", "recipe.json"
+NEW_BY_CONFIG = ("action_encoder.window.",)  # parameters a recipe's model keys may add to init_from's (state_window)
 STAGE1_MODULES = ("text", "geometry", "region_qformer", "depth_head", "region_head")
 STAGE2_FROZEN = ("depth_head", "region_head")  # temporary stage-1 heads
 
@@ -103,7 +104,11 @@ def build_model(recipe: RefinerRecipe) -> Refiner:
     start = load_refiner(recipe.init_from)
     config = RefinerConfig.from_dict({**start.config.to_dict(), **recipe.model})
     model = Refiner(config)
-    model.load_state_dict(start.state_dict())
+    missing, unexpected = model.load_state_dict(start.state_dict(), strict=False)
+    new = [k for k in missing if not k.startswith(NEW_BY_CONFIG)]
+    if new or unexpected:
+        raise ValueError(f"init_from {recipe.init_from!r} does not match the recipe's model: missing {new[:5]}, "
+                         f"unexpected {unexpected[:5]}")
     return model
 
 
@@ -143,7 +148,9 @@ def stage_loss(model: Refiner, data: RefinerData, stage: int, rng: np.random.Gen
     batch = data.chunk_batch(rng, b, recipe.data.errors)
     images, text, state = to_inputs(batch, c, device)
     expert = torch.as_tensor(batch["expert"], device=device)
-    out = model(images, text, torch.as_tensor(batch["nominal"], device=device), state)
+    window = batch.get("window_states")
+    out = model(images, text, torch.as_tensor(batch["nominal"], device=device), state,
+                None if window is None else torch.as_tensor(window, device=device))
     baseline = action_loss(torch.as_tensor(batch["nominal"], device=device), expert, c).item()
     if stage == 3:
         loss = action_loss(out.refined, expert, c)

@@ -93,9 +93,9 @@ def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the
         assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
     assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
     evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
-    assert len(evals) == 37  # the bare base, six ablations, eight DAgger refiners, two long ones, two DART, six seeds,
-    # DART at two other noise levels (0.15 with four seeds, 0.5 with two), and 0.15 with a nearly linear loss (two)
-    # and with early shifts in the noisy expert's form (four)
+    assert len(evals) == 41  # the bare base, six ablations, eight DAgger refiners, two long ones, two DART, six seeds,
+    # DART at two other noise levels (0.15 with four seeds, 0.5 with two), and 0.15 with a nearly linear loss (two),
+    # with early shifts in the noisy expert's form (four) and with the state window (four)
     bare = evals.pop("eval_ablation_noisy_expert")
     for name, argv in evals.items():
         run = name.removeprefix("eval_ablation_")
@@ -183,9 +183,27 @@ def test_the_linear_loss_runs_are_dart_at_0_15_changed_in_the_loss_s_beta_only()
         assert run.model["action_beta"] == 0.05 and run.data_dir == base.data_dir  # the same recording
 
 
-def test_the_motion_form_runs_are_dart_at_0_15_changed_in_how_early_shifts_are_drawn_only():
+def test_the_motion_form_and_window_runs_are_dart_at_0_15_changed_in_their_lever_only():
     for suffix in ("", "_seed1", "_seed2", "_seed3"):
-        base, run = _recipe(f"stage2_dart_s15_nogate{suffix}"), _recipe(f"stage2_dart_s15_motion_nogate{suffix}")
-        assert _differences(to_dict(base), to_dict(run)) == ["data.errors.early", "out"], suffix
-        assert run.data.errors.early == "motion" and base.data.errors.early == "gripper"
-        assert run.data_dir == base.data_dir and run.data.key() == base.data.key()  # the same recording
+        base = _recipe(f"stage2_dart_s15_nogate{suffix}")
+        for lever, key in (("motion", "data.errors.early"), ("window", "model.state_window")):
+            run = _recipe(f"stage2_dart_s15_{lever}_nogate{suffix}")
+            assert _differences(to_dict(base), to_dict(run)) == [key, "out"], (lever, suffix)
+            assert run.data_dir == base.data_dir and run.data.key() == base.data.key()  # the same recording
+        assert _recipe(f"stage2_dart_s15_motion_nogate{suffix}").data.errors.early == "motion"
+        assert base.data.errors.early == "gripper"
+        assert _recipe(f"stage2_dart_s15_window_nogate{suffix}").model["state_window"] is True
+
+
+def test_seed_selection_validates_on_other_episodes_and_reports_the_held_out_runs_of_the_same_seeds():
+    runs = ["stage2_dart_s15_nogate", *(f"stage2_dart_s15_nogate_seed{s}" for s in (1, 2, 3))]
+    for run in runs:
+        val, held = _argv(f"eval_validation_{run}"), _argv(f"eval_ablation_{run}")
+        assert [(a, b) for a, b in zip(val, held) if a != b] == [
+            ("30", "40"), (val[val.index("--out") + 1], held[held.index("--out") + 1])], run
+    select = _argv("select_stage2_dart_s15_nogate")
+    lists = {flag: select[select.index(flag) + 1].split(",") for flag in ("--validation", "--heldout", "--perturbed")}
+    for flag, stage in (("--validation", "eval_validation_{}"), ("--heldout", "eval_ablation_{}"),
+                        ("--perturbed", "eval_{}_perturbed")):
+        assert lists[flag] == [_argv(stage.format(r))[_argv(stage.format(r)).index("--out") + 1] + "/results.json"
+                               for r in runs], flag

@@ -60,3 +60,15 @@ def test_a_run_with_data_dir_reads_that_recording_and_records_nothing_itself(tmp
         f"out={tmp_path / 'ablation'}", f"init_from={s1}", f"data_dir={s1.parent}"]), progress=False)
     assert len(recorded) == 1 and not list(s2.parent.glob("data-*.npz"))
     assert sorted(s1.parent.glob("data-*.npz")) == recorded  # the same file was read, none added beside it
+
+
+def test_a_stage_2_recipe_adds_the_state_window_over_a_stage_1_refiner_without_it(tmp_path):
+    s1 = _run(tmp_path, 1)
+    overrides = [o for o in TINY if not o.startswith("model.")]
+    s2 = train(load_recipe(RECIPES / "refiner-stage2.yaml", overrides + [
+        f"out={tmp_path / 'window'}", f"init_from={s1}", "model.state_window=true"]), progress=False)
+    model, start = load_refiner(s2), load_refiner(s1)
+    assert model.config.state_window and not start.config.state_window
+    assert "action_encoder.window.weight" in model.state_dict()
+    assert all(torch.equal(start.state_dict()[k], model.state_dict()[k]) for k in start.state_dict()
+               if k.startswith("depth_head."))  # stage 1's heads, loaded and frozen
