@@ -19,6 +19,7 @@ def test_the_gate_measure_reads_a_fresh_refiner_s_known_gate_and_zero_residual(t
     stats = refiner_gate.gate_stats(str(gated), str(data), batches=2)
     assert stats["gate"] == pytest.approx(1 / (1 + math.exp(-tiny_config.gate_init_bias)), abs=1e-6)
     assert stats["residual"] == 0.0 and stats["moved"] == 0.0
+    assert stats["loss_refined"] == stats["loss_nominal"] > 0  # the identity at init: the nominal chunks' loss
     ungated = save_refiner(Refiner(tiny_config.__class__(**{**tiny_config.to_dict(), "use_gate": False})),
                            tmp_path / "ungated")
     assert refiner_gate.gate_stats(str(ungated), str(data), batches=1)["gate"] == 1.0
