@@ -13,8 +13,8 @@ An early shift can be drawn two ways (`early`), the same relative timing anchore
   steps ahead of it;
 - `motion`: the gripper is the expert's at the chunk's steps and the motion is read |d| steps behind it (zero
   before the episode starts), as the `noisy-expert` base makes it, since a causal base cannot read the expert's
-  future. In closed loop that base's control is then |d| steps late, and its deadbeat steps overshoot: no refiner
-  trained on the `gripper` form solved a held-out episode with d <= -2 (docs/RESULTS.md section 8).
+  future. In closed loop that base's control is then |d| steps late, and its deadbeat steps overshoot. No refiner
+  trained on either form has solved a held-out episode with d <= -2 (docs/RESULTS.md section 8).
 """
 
 from __future__ import annotations
