@@ -2,13 +2,15 @@
 validation episodes, and that refiner's figures on the held-out episodes.
 
     python benchmarks/select_refiner.py --validation V0,V1,... --heldout H0,H1,... [--perturbed P0,P1,...] \
-        [--bare BARE.json] [--bare-perturbed BARE_P.json] [--json out.json]
+        [--refiners R0,R1,...] [--bare BARE.json] [--bare-perturbed BARE_P.json] [--json out.json]
 
 Each argument lists rynn-eval results.json files, one per candidate, in the same order. The rule is fixed before
 any figure is read: the most validation successes wins, ties go to the earlier candidate. The validation episodes
 must be other episodes than the held-out ones (the recipe uses init states 30-39 against 40-49), and the held-out
 figures of the chosen candidate are reported beside the candidates' pooled ones, with Wilson 95% intervals; a
 perturbed run counts every factor's episodes (`perturbed_episodes`), as the evaluation's mean over factors does.
+With `--refiners` (the candidates' refiner folders, same order) the report names the chosen one as
+`chosen_refiner`, the folder to pass to `rynn-eval --refiner`.
 """
 
 from __future__ import annotations
@@ -50,10 +52,11 @@ def rate(wins: int, n: int) -> dict:
 
 
 def report(validation: list[str], heldout: list[str], perturbed: list[str] | None = None, bare: str | None = None,
-           bare_perturbed: str | None = None) -> dict:
-    if len(validation) != len(heldout) or (perturbed and len(perturbed) != len(heldout)):
-        raise ValueError(f"expected one file per candidate in each list, got {len(validation)} validation, "
-                         f"{len(heldout)} held-out and {len(perturbed or [])} perturbed")
+           bare_perturbed: str | None = None, refiners: list[str] | None = None) -> dict:
+    if any(other and len(other) != len(heldout) for other in (validation, perturbed, refiners)):
+        raise ValueError(f"expected one entry per candidate in each list, got {len(validation)} validation, "
+                         f"{len(heldout)} held-out, {len(perturbed or [])} perturbed and {len(refiners or [])} "
+                         "refiner folders")
     for v, h in zip(validation, heldout):
         shared = episode_keys(v) & episode_keys(h)
         if shared:
@@ -63,6 +66,8 @@ def report(validation: list[str], heldout: list[str], perturbed: list[str] | Non
     chosen = select(val)
     out: dict = {"validation_successes": val, "validation_episodes": [successes(v)[1] for v in validation],
                  "chosen": chosen, "chosen_validation": validation[chosen], "chosen_heldout": heldout[chosen]}
+    if refiners:
+        out["chosen_refiner"] = refiners[chosen]
     held = [successes(h) for h in heldout]
     out["heldout"] = {"chosen": rate(*held[chosen]), "each": [w for w, _ in held],
                       "pooled": rate(sum(w for w, _ in held), sum(n for _, n in held))}
@@ -82,6 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--validation", required=True, help="comma-separated results.json, one per candidate")
     parser.add_argument("--heldout", required=True, help="comma-separated results.json, in the same order")
     parser.add_argument("--perturbed", default=None, help="comma-separated perturbed results.json, same order")
+    parser.add_argument("--refiners", default=None, help="comma-separated refiner folders, in the same order")
     parser.add_argument("--bare", default=None, help="the base without a refiner on the held-out episodes")
     parser.add_argument("--bare-perturbed", default=None, help="the base without a refiner, perturbed")
     parser.add_argument("--json", type=Path, default=None)
@@ -89,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     split = lambda s: s.split(",") if s else None  # noqa: E731
     try:
         out = report(split(args.validation), split(args.heldout), split(args.perturbed), args.bare,
-                     args.bare_perturbed)
+                     args.bare_perturbed, split(args.refiners))
     except (ValueError, FileNotFoundError) as exc:
         print(f"select_refiner: error: {exc}", file=sys.stderr)
         return 2

@@ -485,6 +485,7 @@ stages:
           --validation, "{out}/eval/validation_stage2_dart_s15_nogate/results.json,{out}/eval/validation_stage2_dart_s15_nogate_seed1/results.json,{out}/eval/validation_stage2_dart_s15_nogate_seed2/results.json,{out}/eval/validation_stage2_dart_s15_nogate_seed3/results.json",
           --heldout, "{out}/eval/ablation_stage2_dart_s15_nogate/results.json,{out}/eval/ablation_stage2_dart_s15_nogate_seed1/results.json,{out}/eval/ablation_stage2_dart_s15_nogate_seed2/results.json,{out}/eval/ablation_stage2_dart_s15_nogate_seed3/results.json",
           --perturbed, "{out}/eval/stage2_dart_s15_nogate_perturbed/results.json,{out}/eval/stage2_dart_s15_nogate_seed1_perturbed/results.json,{out}/eval/stage2_dart_s15_nogate_seed2_perturbed/results.json,{out}/eval/stage2_dart_s15_nogate_seed3_perturbed/results.json",
+          --refiners, "{out}/stage2_dart_s15_nogate/refiner,{out}/stage2_dart_s15_nogate_seed1/refiner,{out}/stage2_dart_s15_nogate_seed2/refiner,{out}/stage2_dart_s15_nogate_seed3/refiner",
           --bare, "{out}/eval/ablation_noisy_expert/results.json", --bare-perturbed,
           "{out}/eval/noisy_expert_perturbed/results.json", --json, "{out}/eval/select_stage2_dart_s15_nogate.json"]
     outputs: ["{out}/eval/select_stage2_dart_s15_nogate.json"]

@@ -207,3 +207,4 @@ def test_seed_selection_validates_on_other_episodes_and_reports_the_held_out_run
                         ("--perturbed", "eval_{}_perturbed")):
         assert lists[flag] == [_argv(stage.format(r))[_argv(stage.format(r)).index("--out") + 1] + "/results.json"
                                for r in runs], flag
+    assert select[select.index("--refiners") + 1].split(",") == [f"{_recipe(r).out}/refiner" for r in runs]

@@ -31,8 +31,8 @@ def test_the_chosen_candidate_is_reported_on_its_own_held_out_and_perturbed_runs
     held = [_results(tmp_path / f"h{i}.json", 40, w) for i, w in enumerate((9, 2, 7))]
     pert = [_results(tmp_path / f"p{i}.json", 40, 0, perturbed={"light": w, "camera": 1}) for i, w in
             enumerate((8, 3, 5))]
-    out = select_refiner.report(val, held, pert, bare=held[1])
-    assert out["chosen"] == 1 and out["validation_successes"] == [4, 6, 5]
+    out = select_refiner.report(val, held, pert, bare=held[1], refiners=["r0", "r1", "r2"])
+    assert out["chosen"] == 1 and out["validation_successes"] == [4, 6, 5] and out["chosen_refiner"] == "r1"
     assert out["heldout"]["chosen"]["successes"] == 2 and out["heldout"]["each"] == [9, 2, 7]
     assert out["heldout"]["pooled"]["successes"] == 18 and out["heldout"]["pooled"]["episodes"] == 30
     assert out["perturbed"]["chosen"] == {**out["perturbed"]["chosen"], "successes": 4, "episodes": 20}
@@ -46,4 +46,4 @@ def test_validation_on_the_held_out_episodes_is_refused(tmp_path, capsys):
     with pytest.raises(ValueError, match="share 10 episodes"):
         select_refiner.report([same], [held])
     assert select_refiner.main(["--validation", same, "--heldout", f"{held},{held}"]) == 2
-    assert "one file per candidate" in capsys.readouterr().err
+    assert "one entry per candidate" in capsys.readouterr().err
