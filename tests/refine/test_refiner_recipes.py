@@ -93,9 +93,9 @@ def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the
         assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
     assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
     evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
-    assert len(evals) == 41  # the bare base, six ablations, eight DAgger refiners, two long ones, two DART, six seeds,
+    assert len(evals) == 42  # the bare base, six ablations, eight DAgger refiners, two long ones, two DART, six seeds,
     # DART at two other noise levels (0.15 with four seeds, 0.5 with two), and 0.15 with a nearly linear loss (two),
-    # with early shifts in the noisy expert's form (four) and with the state window (four)
+    # with early shifts in the noisy expert's form (four), with the state window (four), and its DAgger round (one)
     bare = evals.pop("eval_ablation_noisy_expert")
     for name, argv in evals.items():
         run = name.removeprefix("eval_ablation_")
@@ -208,3 +208,12 @@ def test_seed_selection_validates_on_other_episodes_and_reports_the_held_out_run
         assert lists[flag] == [_argv(stage.format(r))[_argv(stage.format(r)).index("--out") + 1] + "/results.json"
                                for r in runs], flag
     assert select[select.index("--refiners") + 1].split(",") == [f"{_recipe(r).out}/refiner" for r in runs]
+
+
+def test_the_window_s_dagger_round_is_the_state_labelled_round_driven_through_the_selected_refiner():
+    state, window = _recipe("stage2_dagger_refined_state"), _recipe("stage2_dagger_window")
+    assert _differences(to_dict(state), to_dict(window)) == [
+        "data.driver_refiner", "data_dir", "model.state_window", "out"]
+    assert window.data.driver_refiner == f"{_recipe('stage2_dart_s15_nogate_seed1').out}/refiner"
+    assert window.model["state_window"] is True and window.data.labels == "state"
+    assert window.data.recordings()[1].key() == _recipe("stage2_nogate").data.key()  # the expert's own episodes
