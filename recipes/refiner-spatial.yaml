@@ -513,6 +513,7 @@ stages:
   # copycat): DAgger's next round driven by the noisy expert through the selected DART-0.15 refiner (seed 1), the
   # state labeller's labels, joined to the expert's own episodes, with the state window:
   #   OMP_NUM_THREADS=1 rynn-pipeline recipes/refiner-spatial.yaml --only stage2_dagger_window,eval_ablation_stage2_dagger_window
+  #   (and the same with _seed1, _seed2, _seed3, on its recording)
   - name: stage2_dagger_window
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
           recipes/refiner-stage2.yaml, "out={out}/stage2_dagger_window", "init_from={out}/stage1/refiner",
@@ -521,8 +522,18 @@ stages:
           "data.driver_refiner={out}/stage2_dart_s15_nogate_seed1/refiner", "data.aggregate=true",
           "data.labels=state", "model.state_window=true"]
     outputs: ["{out}/stage2_dagger_window/refiner"]
+  - name: "stage2_dagger_window_seed{seed}"
+    foreach: [{seed: [1, 2, 3]}]
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.refine.train,
+          recipes/refiner-stage2.yaml, "out={out}/stage2_dagger_window_seed{seed}", "init_from={out}/stage1/refiner",
+          "data_dir={out}/stage2_dagger_window", "data.suite={suite}", "data.episodes={train_episodes}",
+          "train.steps={stage2_steps}", "model.use_gate=false", "data.driver=noisy-expert",
+          "data.driver_refiner={out}/stage2_dart_s15_nogate_seed1/refiner", "data.aggregate=true",
+          "data.labels=state", "model.state_window=true", "train.seed={seed}"]
+    outputs: ["{out}/stage2_dagger_window_seed{seed}/refiner"]
   - name: "eval_ablation_{run}"
-    foreach: [{run: [stage2_dagger_window]}]
+    foreach: [{run: [stage2_dagger_window, stage2_dagger_window_seed1, stage2_dagger_window_seed2,
+                     stage2_dagger_window_seed3]}]
     run: [rynn-eval, --policy, noisy-expert, --refiner, "{out}/{run}/refiner", --suite, "{suite}", --tasks, "{tasks}",
           --episodes, "{ablation_episodes}", --first-init-state, "{first_heldout}", --seed, "{eval_seed}",
           --workers, "{workers}", --image-size, "64", --out, "{out}/eval/ablation_{run}"]

@@ -93,9 +93,9 @@ def test_the_ablations_share_stage_1_s_recording_and_their_evaluations_share_the
         assert _recipe(name).data.key() == _recipe("stage2").data.key() == _recipe("stage1").data.key(), name
     assert _recipe("stage2_traj3").data_dir == _recipe("stage1").out  # its own 30 episodes, recorded there
     evals = {s.name: _argv(s.name) for s in PIPELINE.stages if s.name.startswith("eval_ablation_")}
-    assert len(evals) == 42  # the bare base, six ablations, eight DAgger refiners, two long ones, two DART, six seeds,
+    assert len(evals) == 45  # the bare base, six ablations, eight DAgger refiners, two long ones, two DART, six seeds,
     # DART at two other noise levels (0.15 with four seeds, 0.5 with two), and 0.15 with a nearly linear loss (two),
-    # with early shifts in the noisy expert's form (four), with the state window (four), and its DAgger round (one)
+    # with early shifts in the noisy expert's form (four), with the state window (four), and its DAgger round (four)
     bare = evals.pop("eval_ablation_noisy_expert")
     for name, argv in evals.items():
         run = name.removeprefix("eval_ablation_")
@@ -217,3 +217,7 @@ def test_the_window_s_dagger_round_is_the_state_labelled_round_driven_through_th
     assert window.data.driver_refiner == f"{_recipe('stage2_dart_s15_nogate_seed1').out}/refiner"
     assert window.model["state_window"] is True and window.data.labels == "state"
     assert window.data.recordings()[1].key() == _recipe("stage2_nogate").data.key()  # the expert's own episodes
+    for seed in (1, 2, 3):
+        other = _recipe(f"stage2_dagger_window_seed{seed}")
+        assert _differences(to_dict(window), to_dict(other)) == ["out", "train.seed"] and other.train.seed == seed
+        assert other.data_dir == window.data_dir  # the same recording
