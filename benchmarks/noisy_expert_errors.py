@@ -77,43 +77,53 @@ def by_error(episodes: list[dict], config: ActionErrorConfig | None = None) -> d
     return out
 
 
+class BoundedOracle:
+    """The oracle as a rynn-eval policy: `base`'s action moved towards the state labeller's (its x, y, z plus
+    N(0, label_noise^2), seeded by the episode) by at most `bound` (A,) per dimension."""
+
+    def __init__(self, base, env, bound: np.ndarray, label_noise: float = 0.0) -> None:
+        from rynn.sim.experts.state_labels import StateLabeller
+
+        self.base, self.labeller, self.bound, self.label_noise = base, StateLabeller(env), bound, label_noise
+        self.seed(0)
+
+    def seed(self, seed: int) -> None:
+        self.base.seed(seed)
+        self._noise = np.random.default_rng([LABEL_NOISE_SEED, int(seed)])
+
+    def reset(self) -> None:
+        self.base.reset()
+        self.labeller.reset()
+
+    def select_action(self, observation) -> np.ndarray:
+        nominal = np.asarray(self.base.select_action(observation), np.float32)
+        label = np.asarray(self.labeller.select_action(observation), np.float32).copy()
+        if self.label_noise > 0:
+            label[:3] += self._noise.normal(0.0, self.label_noise, 3).astype(np.float32)
+        return (nominal + np.clip(label - nominal, -self.bound, self.bound)).astype(np.float32)
+
+
 def run_episodes(config: ActionErrorConfig, tasks: list[int], inits: list[int], seed: int, suite: str,
                  image_size: int, bound: np.ndarray | None = None, label_noise: float = 0.0) -> list[dict]:
-    """The noisy expert's episodes ({seed, success} records, as rynn-eval's), seeded as `rynn-eval --seed SEED`;
-    with `bound` (A,) every action is moved towards the state labeller's (its x, y, z plus N(0, label_noise^2))
-    by at most `bound` (the oracle)."""
-    from rynn.constants import TASK
-    from rynn.eval.episode import seed_everything
+    """The noisy expert's episodes ({seed, success} records, as rynn-eval's), run by rynn-eval's episode runner
+    (rynn.eval.episode.run_episode) as `rynn-eval --seed SEED` runs them; with `bound`, through BoundedOracle."""
+    from rynn.eval.episode import EpisodeSpec, run_episode
     from rynn.refine.noisy_expert import NoisyExpert
     from rynn.sim import make_env
     from rynn.sim.experts import make_expert
-    from rynn.sim.experts.state_labels import StateLabeller
-    from rynn.sim.rollout import episode_seed, run_steps
+    from rynn.sim.rollout import is_exception
 
     records = []
     for task in tasks:
         env = make_env(suite, task, image_size=image_size)
         policy = NoisyExpert(make_expert(env), config)
+        if bound is not None:
+            policy = BoundedOracle(policy, env, bound, label_noise)
         for init in inits:
-            ep_seed = episode_seed(seed, suite, task, init)
-            seed_everything(ep_seed, policy)
-            obs, _ = env.reset(seed=ep_seed, options={"init_state": init})
-            policy.reset()
-            labeller = StateLabeller(env)
-            labeller.reset()
-            noise = np.random.default_rng([LABEL_NOISE_SEED, ep_seed])
-
-            def act(o, env=env, labeller=labeller, policy=policy, noise=noise):
-                nominal = policy.select_action({**o, TASK: env.unwrapped.instruction})
-                if bound is None:
-                    return nominal
-                label = np.asarray(labeller.select_action(o), np.float32).copy()
-                if label_noise > 0:
-                    label[:3] += noise.normal(0.0, label_noise, 3).astype(np.float32)
-                return (nominal + np.clip(label - nominal, -bound, bound)).astype(np.float32)
-
-            records.append({"task": task, "init_state": init, "seed": ep_seed,
-                            "success": bool(run_steps(env, act, obs).success)})
+            result = run_episode(env, policy, EpisodeSpec(suite, task, init), seed)
+            if is_exception(result.failure):
+                raise RuntimeError(f"task {task} init state {init}: {result.failure}")
+            records.append({"task": task, "init_state": init, "seed": result.seed, "success": result.success})
         env.close()
     return records
 
