@@ -22,7 +22,7 @@ def _report(pipeline, args: dict, stages: dict) -> None:
 
     evals = {k.removeprefix("eval_"): v for k, v in args.items() if k.startswith("eval_")}
     write_report(args.get("out", pipeline.out), args["train_dir"], evals, args.get("imagine_dir"), stages,
-                 pipeline.fill(pipeline.title))
+                 pipeline.fill(pipeline.title), refit_dir=args.get("refit_dir"))
 
 
 def _results(pipeline, args: dict, stages: dict) -> None:

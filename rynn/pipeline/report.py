@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -83,6 +84,23 @@ def _imagine_section(folder: Path, out: Path) -> list[str]:
     return lines + [""]
 
 
+def _refit_section(folder: Path) -> list[str]:
+    """What rynn-refit-head did to the continuous head: its head_refit.json, before and after."""
+    path = folder / "head_refit.json"
+    try:
+        r = json.loads(path.read_text())
+        before, after = r["held_out_l1_before"], r["held_out_l1_after"]
+    except (OSError, ValueError, KeyError) as exc:
+        raise FileNotFoundError(f"{path}: {exc!r} (the refit stage writes it)") from exc
+    return ["## Continuous head refit", "",
+            f"The continuous head was refit on the frozen backbone (`rynn-refit-head`, {r['config']['steps']} steps "
+            f"of {r['config']['batch_size']} on {r['train_samples']} cached policy samples); the evaluation above "
+            f"uses the refit head.", "",
+            "| held-out action L1 (all held-out policy samples) | before | after |", "| --- | ---: | ---: |",
+            f"| {r['held_out_samples']} samples | {before:.4f} | {after:.4f} |", "",
+            f"Extraction {r['extract_seconds']:.0f} s, fit {r['fit_seconds']:.0f} s.", ""]
+
+
 def format_number(x: float | None, digits: int = 3) -> str:
     """A table cell: an absent value (a loss term with nothing to score, the PSNR of identical frames) is a dash."""
     return "-" if x is None else f"{x:.{digits}f}"
@@ -96,7 +114,8 @@ def _rel(path: Path, out: Path) -> str:
 
 
 def write_report(out: str | Path, train_dir: str | Path, evals: dict[str, str | Path],
-                 imagine_dir: str | Path | None, stages: dict[str, Any], title: str) -> Path:
+                 imagine_dir: str | Path | None, stages: dict[str, Any], title: str,
+                 refit_dir: str | Path | None = None) -> Path:
     """Write out/report.md (and out/loss_curves.png) from the artefacts of the earlier stages."""
     out = Path(out)
     scalars = read_scalars(train_dir)
@@ -109,6 +128,8 @@ def write_report(out: str | Path, train_dir: str | Path, evals: dict[str, str | 
     for term in sorted({t.split("/", 1)[1] for t in scalars if t.startswith("loss/")}):
         lines.append(f"| {term} | {_first_last(scalars, f'loss/{term}')} | {_first_last(scalars, f'eval/loss/{term}')} |")
     lines.append("")
+    if refit_dir:
+        lines += _refit_section(Path(refit_dir))
     if imagine_dir:
         lines += _imagine_section(Path(imagine_dir), out)
     lines += ["## Stage wall times", "", "| stage | seconds |", "| --- | ---: |"]

@@ -10,7 +10,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 REDUCED = [  # a few demos at 64 px, a few training steps: the same stages and entry points as `make demo`
-    "vars.tasks=0,1", "vars.episodes_per_task=3", "vars.train_steps=4", "vars.eval_episodes=1",
+    "vars.tasks=0,1", "vars.episodes_per_task=3", "vars.train_steps=4", "vars.refit_steps=2", "vars.eval_episodes=1",
     "vars.tokenizer_overrides=vq_train.steps=10", "vars.workers=1", "vars.imagine_horizon=3",
 ]
 
@@ -29,7 +29,7 @@ def test_reduced_demo_writes_every_artefact_and_reruns_as_a_no_op(tmp_path):
 
     report = (out / "report.md").read_text()
     for heading in ("## Policy success in the suite", "### continuous:", "### discrete:", "## Training",
-                    "## World-model imagination", "## Stage wall times"):
+                    "## Continuous head refit", "## World-model imagination", "## Stage wall times"):
         assert heading in report
     for png in (out / "loss_curves.png", out / "imagine" / "strip.png",
                 out / "eval" / "continuous" / "success.png"):
@@ -44,4 +44,4 @@ def test_reduced_demo_writes_every_artefact_and_reruns_as_a_no_op(tmp_path):
 
     again = _demo(out)  # every stage's fingerprint matches: nothing runs again
     assert again.returncode == 0, again.stderr[-3000:]
-    assert again.stdout.count("done already") == 8, again.stdout
+    assert again.stdout.count("done already") == 9, again.stdout
