@@ -35,6 +35,7 @@ vars:
   steps_grouped: 2350            # small with one sample kind per batch: its step takes 0.85x small's (section 7)
   steps_long: 4500               # small_grouped for the epochs lever: about 100 min alone on one core (1.3 s a step)
   steps_short: 3000              # section 13: the shorter main run that leaves room for its refit in about 100 min
+  steps_budget: 6000             # section 19: small_dart_xyz_short's run for twice its steps, alone on two threads
   refit_short_steps: 1000        # section 13: that run's refit
   head_lr_scale: 3.0             # section 13: the continuous head's rate as a multiple of train.lr
   refit_steps: 2000              # the head lever: steps of the continuous head's refit on its frozen backbone
@@ -268,7 +269,8 @@ stages:
   - name: "train_small_dart_xyz_{lever}"
     foreach: [{lever: [headlr], steps: ["{steps_long}"], scale: ["{head_lr_scale}"], wm: ["0.2"]},
               {lever: [short], steps: ["{steps_short}"], scale: ["1.0"], wm: ["0.2"]},
-              {lever: [short_wm0], steps: ["{steps_short}"], scale: ["1.0"], wm: ["0.0"]}]
+              {lever: [short_wm0], steps: ["{steps_short}"], scale: ["1.0"], wm: ["0.0"]},
+              {lever: [budget], steps: ["{steps_budget}"], scale: ["1.0"], wm: ["0.2"]}]
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}",
           "name=small_dart_xyz_{lever}", "out_dir={out}", "data.datasets=[{out}/data/{suite},{out}/data/{suite}_dart_xyz]",
           "data.tokenizers={out}/tokenizers", "data.cache_dir={out}/cache", "train.steps={steps}",
@@ -281,7 +283,7 @@ stages:
           --steps, "{refit_short_steps}"]
     outputs: ["{out}/small_dart_xyz_short_refit/head_refit.json"]
   - name: "eval_{run}_continuous"
-    foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short, small_dart_xyz_short_wm0]}]
+    foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short, small_dart_xyz_short_wm0, small_dart_xyz_budget]}]
     run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, continuous, --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_continuous"]
@@ -293,7 +295,7 @@ stages:
     outputs: ["{out}/eval/small_dart_xyz_short_refit_continuous/results.json"]
   # their discrete heads (parallel decoding), on the same 100 episodes
   - name: "eval_{run}_discrete"
-    foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short, small_dart_xyz_short_wm0]}]
+    foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short, small_dart_xyz_short_wm0, small_dart_xyz_budget]}]
     run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, discrete, --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_discrete"]
@@ -312,6 +314,21 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_short_refit_full_continuous"]
     outputs: ["{out}/eval/small_dart_xyz_short_refit_full_continuous/results.json"]
+  # Section 19, the 2-hour budget spent alone: sections 14-17 ran one thread each beside other work, so their rungs
+  # used a fraction of the machine. small_dart_xyz_budget is small_dart_xyz_short for {steps_budget} steps and its
+  # {refit_steps}-step refit, each alone on both cores (OMP_NUM_THREADS=2):
+  #   rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_budget,refit_small_dart_xyz_budget
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_refit_continuous,eval_small_dart_xyz_budget_discrete
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_continuous      (its head before the refit)
+  - name: refit_small_dart_xyz_budget
+    run: [rynn-refit-head, "{out}/small_dart_xyz_budget/checkpoints/last", --out, "{out}/small_dart_xyz_budget_refit",
+          --steps, "{refit_steps}"]
+    outputs: ["{out}/small_dart_xyz_budget_refit/head_refit.json"]
+  - name: eval_small_dart_xyz_budget_refit_continuous
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_refit", --mode, continuous, --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_budget_refit_continuous"]
+    outputs: ["{out}/eval/small_dart_xyz_budget_refit_continuous/results.json"]
   # Section 15, augmentation that survives tokenisation (the issue's lever 3): small_dart_xyz_short_refit_full's
   # configuration, trained on {shifts} shifted encodings of every episode's frames beside the recorded ones (one
   # random shift of up to 4 px an episode and variant, as DrQ's random shift; rynn/data/cache.py), so an epoch is

@@ -211,6 +211,12 @@ def test_ladder_rungs_differ_in_their_lever():
     assert sorted(set(first40) ^ set(refit_state)) == [
         "--extra-first-frames", "40", "runs/ladder/small_dart_xyz_short_dagger_state",
         "runs/ladder/small_dart_xyz_short_dagger_state_first40"]
+    assert sorted(set(runs["small_dart_xyz_budget"]) ^ set(runs["small_dart_xyz_short"])) == [  # twice the steps
+        "name=small_dart_xyz_budget", "name=small_dart_xyz_short", "train.steps=3000", "train.steps=6000"]
+    budget = [p.fill(a) for a in stage["refit_small_dart_xyz_budget"].run]  # short_full's refit of that backbone
+    assert sorted(set(budget) ^ {p.fill(a) for a in full.run}) == [
+        "runs/ladder/small_dart_xyz_budget/checkpoints/last", "runs/ladder/small_dart_xyz_budget_refit",
+        "runs/ladder/small_dart_xyz_short/checkpoints/last", "runs/ladder/small_dart_xyz_short_refit_full"]
     assert p.stages[-1].builtin == "results"
 
 
