@@ -90,15 +90,17 @@ def _refit_section(folder: Path) -> list[str]:
     try:
         r = json.loads(path.read_text())
         before, after = r["held_out_l1_before"], r["held_out_l1_after"]
-    except (OSError, ValueError, KeyError) as exc:
+        steps, batch = r["config"]["steps"], r["config"]["batch_size"]
+        samples, held_out = r["train_samples"], r["held_out_samples"]
+        extract, fit = r["extract_seconds"], r["fit_seconds"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
         raise FileNotFoundError(f"{path}: {exc!r} (the refit stage writes it)") from exc
     return ["## Continuous head refit", "",
-            f"The continuous head was refit on the frozen backbone (`rynn-refit-head`, {r['config']['steps']} steps "
-            f"of {r['config']['batch_size']} on {r['train_samples']} cached policy samples); the evaluation above "
-            f"uses the refit head.", "",
+            f"The continuous head was refit on the frozen backbone (`rynn-refit-head`, {steps} steps "
+            f"of {batch} on {samples} cached policy samples); the evaluation above uses the refit head.", "",
             "| held-out action L1 (all held-out policy samples) | before | after |", "| --- | ---: | ---: |",
-            f"| {r['held_out_samples']} samples | {before:.4f} | {after:.4f} |", "",
-            f"Extraction {r['extract_seconds']:.0f} s, fit {r['fit_seconds']:.0f} s.", ""]
+            f"| {held_out} samples | {before:.4f} | {after:.4f} |", "",
+            f"Extraction {extract:.0f} s, fit {fit:.0f} s.", ""]
 
 
 def format_number(x: float | None, digits: int = 3) -> str:

@@ -33,3 +33,9 @@ def test_a_missing_or_incomplete_refit_names_the_file(tmp_path):
     (folder / "head_refit.json").write_text(json.dumps(data))
     with pytest.raises(FileNotFoundError, match="held_out_l1_after"):
         _refit_section(folder)
+
+
+def test_a_refit_without_its_config_names_the_file(tmp_path):
+    folder = _head_refit(tmp_path / "noconfig", config={})
+    with pytest.raises(FileNotFoundError, match="head_refit.json.*steps"):
+        _refit_section(folder)
