@@ -288,11 +288,6 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_continuous"]
     outputs: ["{out}/eval/{run}_continuous/results.json"]
-  - name: eval_small_dart_xyz_short_refit_continuous
-    run: [rynn-eval, --policy, "{out}/small_dart_xyz_short_refit", --mode, continuous, --suite, "{suite}",
-          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
-          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_short_refit_continuous"]
-    outputs: ["{out}/eval/small_dart_xyz_short_refit_continuous/results.json"]
   # their discrete heads (parallel decoding), on the same 100 episodes
   - name: "eval_{run}_discrete"
     foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short, small_dart_xyz_short_wm0, small_dart_xyz_budget]}]
@@ -309,11 +304,6 @@ stages:
     run: [rynn-refit-head, "{out}/small_dart_xyz_short/checkpoints/last", --out,
           "{out}/small_dart_xyz_short_refit_full", --steps, "{refit_steps}"]
     outputs: ["{out}/small_dart_xyz_short_refit_full/head_refit.json"]
-  - name: eval_small_dart_xyz_short_refit_full_continuous
-    run: [rynn-eval, --policy, "{out}/small_dart_xyz_short_refit_full", --mode, continuous, --suite, "{suite}",
-          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
-          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_short_refit_full_continuous"]
-    outputs: ["{out}/eval/small_dart_xyz_short_refit_full_continuous/results.json"]
   # Section 19, the 2-hour budget spent alone: sections 14-17 ran one thread each beside other work, so their rungs
   # used a fraction of the machine. small_dart_xyz_budget is small_dart_xyz_short for {steps_budget} steps and its
   # {refit_steps}-step refit, each alone on both cores (OMP_NUM_THREADS=2):
@@ -324,11 +314,13 @@ stages:
     run: [rynn-refit-head, "{out}/small_dart_xyz_budget/checkpoints/last", --out, "{out}/small_dart_xyz_budget_refit",
           --steps, "{refit_steps}"]
     outputs: ["{out}/small_dart_xyz_budget_refit/head_refit.json"]
-  - name: eval_small_dart_xyz_budget_refit_continuous
-    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_refit", --mode, continuous, --suite, "{suite}",
+  # the refit heads of sections 13, 14 and 19: a refit's folder is the policy
+  - name: "eval_{run}_continuous"
+    foreach: [{run: [small_dart_xyz_short_refit, small_dart_xyz_short_refit_full, small_dart_xyz_budget_refit]}]
+    run: [rynn-eval, --policy, "{out}/{run}", --mode, continuous, --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
-          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_budget_refit_continuous"]
-    outputs: ["{out}/eval/small_dart_xyz_budget_refit_continuous/results.json"]
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_continuous"]
+    outputs: ["{out}/eval/{run}_continuous/results.json"]
   # Section 15, augmentation that survives tokenisation (the issue's lever 3): small_dart_xyz_short_refit_full's
   # configuration, trained on {shifts} shifted encodings of every episode's frames beside the recorded ones (one
   # random shift of up to 4 px an episode and variant, as DrQ's random shift; rynn/data/cache.py), so an epoch is
