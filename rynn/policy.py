@@ -2,9 +2,10 @@
 
 The policy keeps the last M frames of every view (VQ-encoded with the checkpoint's own tokenizer, each frame once),
 builds the VLA prompt with the checkpoint's own SampleBuilder layout, predicts a K-step chunk with the continuous
-head (one forward pass) or the discrete head (KV cache, all K steps in parallel: A passes), un-normalises it with
-the checkpoint's own statistics and serves it from an action queue: the whole chunk open loop, or the first
-`n_action_steps` actions before re-planning. Observations may carry a leading batch dimension (several envs).
+head (one forward pass), the discrete head (KV cache, all K steps in parallel: A passes) or both (`hybrid`: some
+dimensions from each), un-normalises it with the checkpoint's own statistics and serves it from an action queue:
+the whole chunk open loop, or the first `n_action_steps` actions before re-planning. Observations may carry a
+leading batch dimension (several envs).
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ from rynn.model.rynn_model import RynnModel
 from rynn.observation import Observation, ObservationError, parse_observation
 from rynn.tokenizers import TokenizerSet
 
-MODES = ("continuous", "discrete")
+MODES = ("continuous", "discrete", "hybrid")
+HYBRID_DISCRETE_DIMS = (2, GRIPPER)  # z (the descent and the lift) and the gripper: docs/RESULTS.md section 20
 DECODINGS = ("auto", "parallel", "sequential", "uncached")
 
 
@@ -34,7 +36,10 @@ DECODINGS = ("auto", "parallel", "sequential", "uncached")
 class PolicyConfig:
     """How the policy acts.
 
-    mode: `continuous` (the regression head) or `discrete` (the LM head over action bins).
+    mode: `continuous` (the regression head), `discrete` (the LM head over action bins) or `hybrid` (both heads
+        on the same prompt: the dimensions in `discrete_dims` from the discrete head, the rest from the continuous).
+    discrete_dims: of `hybrid`, the action dimensions taken from the discrete head (a list or "2,6"); default z
+        and the gripper, which a regression head follows less closely (docs/RESULTS.md section 19).
     n_action_steps: actions executed from each chunk before re-planning; None executes the whole chunk open loop.
     decoding: discrete decoding, `parallel` (A passes per chunk, KV cache), `sequential` (K * A one-token passes with
         the KV cache) or `uncached` (K * A full-sequence forwards, the reference); the last two are for comparison.
@@ -46,6 +51,7 @@ class PolicyConfig:
     """
 
     mode: str = "continuous"
+    discrete_dims: tuple[int, ...] | str = HYBRID_DISCRETE_DIMS
     n_action_steps: int | None = None
     decoding: str = "auto"
     temperature: float = 0.0
@@ -55,6 +61,7 @@ class PolicyConfig:
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ValueError(f"policy mode must be one of {MODES}, got {self.mode!r}")
+        self.discrete_dims = _action_dims(self.discrete_dims)
         if self.decoding not in DECODINGS:
             raise ValueError(f"policy decoding must be one of {DECODINGS}, got {self.decoding!r}")
         if self.n_action_steps is not None and self.n_action_steps < 1:
@@ -63,6 +70,21 @@ class PolicyConfig:
             raise ValueError(f"temperature must be >= 0, got {self.temperature}")
         if self.top_k is not None and self.top_k < 1:
             raise ValueError(f"top_k must be >= 1 or None, got {self.top_k}")
+
+
+def _action_dims(dims: Sequence[int] | str | int) -> tuple[int, ...]:
+    """Action dimensions as a sorted tuple from a list, an int or a comma-separated string; each in [0, ACTION_DIM)."""
+    if isinstance(dims, str):
+        items = [d.strip() for d in dims.split(",") if d.strip()]
+    else:
+        items = [dims] if isinstance(dims, int) else list(dims)
+    try:
+        out = tuple(sorted({int(d) for d in items}))
+    except (TypeError, ValueError):
+        raise ValueError(f"discrete_dims must be action dimensions (ints), got {dims!r}") from None
+    if not out or out[0] < 0 or out[-1] >= ACTION_DIM:
+        raise ValueError(f"discrete_dims must name action dimensions in [0, {ACTION_DIM}), got {dims!r}")
+    return out
 
 
 class FrameHistory:
@@ -105,8 +127,9 @@ class RynnPolicy:
         self.tok = tokenizers
         self.tok.vq.to(self.device).eval()
         self.config = config or PolicyConfig()
-        if self.config.mode == "continuous" and model.action_head is None:
-            raise ValueError("mode 'continuous' needs a checkpoint with a continuous head (config.head.enabled)")
+        if self.config.mode != "discrete" and model.action_head is None:
+            raise ValueError(f"mode {self.config.mode!r} needs a checkpoint with a continuous head "
+                             "(config.head.enabled)")
         self.builder = SampleBuilder(tokenizers, sample_config)
         if (self.config.n_action_steps or 0) > sample_config.chunk:
             raise ValueError(f"n_action_steps ({self.config.n_action_steps}) exceeds the chunk size K "
@@ -190,13 +213,23 @@ class RynnPolicy:
         """Raw actions (B, K, A) for the current history."""
         prompts, template = dec.vla_batch(self._prompts(obs), self.tok.vocab.special("pad"), self.device)
         self.num_chunks_predicted += 1
+        if self.config.mode == "discrete":
+            return self._finish(self._discrete_chunk(prompts, template))
+        hidden = self.model.hidden_states(prompts.ids, prompts.seg)  # (B, P, D)
+        norm = self.model.continuous_actions(hidden, prompts.seg).float().clamp(-1, 1)  # (B, K, A)
+        actions = self.tok.state_action.unnormalize("action", norm.cpu().numpy())
         if self.config.mode == "continuous":
-            hidden = self.model.hidden_states(prompts.ids, prompts.seg)  # (B, P, D)
-            norm = self.model.continuous_actions(hidden, prompts.seg).float().clamp(-1, 1)  # (B, K, A)
             self.last_decode_passes = 1
-            return self._finish(self.tok.state_action.unnormalize("action", norm.cpu().numpy()))
+            return self._finish(actions)
+        dims = list(self.config.discrete_dims)
+        actions[..., dims] = self._discrete_chunk(prompts, template)[..., dims]
+        self.last_decode_passes += 1  # the discrete decoding's passes and the continuous head's one
+        return self._finish(actions)
+
+    def _discrete_chunk(self, prompts: dec.PromptBatch, template: dec.Template) -> np.ndarray:
+        """Raw actions (B, K, A) decoded by the discrete head."""
         ids = self.decode_action_ids(prompts, template)  # (B, K, A)
-        return self._finish(self.builder.actions_from_ids(ids.cpu().numpy())[0])
+        return self.builder.actions_from_ids(ids.cpu().numpy())[0]
 
     def _finish(self, actions: np.ndarray) -> np.ndarray:
         """Raw actions (B, K, A) as executed: the gripper snapped to -1/+1 when `binarize_gripper` is set."""

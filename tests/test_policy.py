@@ -63,6 +63,21 @@ def test_binarize_gripper_snaps_only_the_gripper(checkpoint, mode):
     assert not np.isin(raw[..., 6], (-1.0, 1.0)).all()  # the untrained heads do hedge: there was something to snap
 
 
+@pytest.mark.parametrize("dims", [(2, 6), "0,1,5"])
+def test_hybrid_takes_its_discrete_dims_from_the_discrete_head_and_the_rest_from_the_continuous(checkpoint, dims):
+    obs, _ = batch_obs(2)
+    chunks = {mode: RynnPolicy.from_pretrained(checkpoint, mode=mode, device="cpu").predict_action_chunk(obs)
+              for mode in ("continuous", "discrete")}
+    hybrid = RynnPolicy.from_pretrained(checkpoint, mode="hybrid", device="cpu", discrete_dims=dims)
+    chunk = hybrid.predict_action_chunk(obs)
+    taken = list(hybrid.config.discrete_dims)
+    rest = [d for d in range(7) if d not in taken]
+    np.testing.assert_allclose(chunk[..., taken], chunks["discrete"][..., taken], atol=1e-6)
+    np.testing.assert_allclose(chunk[..., rest], chunks["continuous"][..., rest], atol=1e-6)
+    assert not np.allclose(chunks["discrete"][..., taken], chunks["continuous"][..., taken])  # the heads differ
+    assert hybrid.last_decode_passes == 7 + 1  # the parallel decoding's A passes and the continuous head's one
+
+
 def test_history_changes_the_prediction(checkpoint):
     """M = 2 frames: the second call sees (frame 0, frame 1), not (frame 1, frame 1)."""
     policy = RynnPolicy.from_pretrained(checkpoint, device="cpu")
@@ -126,6 +141,11 @@ def test_config_validation():
         PolicyConfig(mode="fast")
     with pytest.raises(ValueError, match="n_action_steps"):
         PolicyConfig(n_action_steps=0)
+    assert PolicyConfig(mode="hybrid").discrete_dims == (2, 6)
+    assert PolicyConfig(mode="hybrid", discrete_dims="6, 2").discrete_dims == (2, 6)
+    for bad in ("7", [-1], "", "z"):
+        with pytest.raises(ValueError, match="discrete_dims"):
+            PolicyConfig(mode="hybrid", discrete_dims=bad)
 
 
 def test_n_action_steps_may_not_exceed_the_chunk(checkpoint):

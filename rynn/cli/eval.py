@@ -75,7 +75,8 @@ def build_parser() -> argparse.ArgumentParser:
                                           "workers"), flags={"tasks": {"type": parse_tasks}})
     add_backend_args(p)
     add_dataclass_options(p, EvalConfig, ("video", "image_size", "render"))
-    p.add_argument("--mode", default=None, help="passed to the checkpoint loader (e.g. continuous | discrete)")
+    p.add_argument("--mode", default=None, help="passed to the checkpoint loader (e.g. continuous | discrete | hybrid; "
+                   "hybrid takes --policy-option discrete_dims=[2,6] from the discrete head)")
     p.add_argument("--device", default=None, help="passed to the checkpoint loader (e.g. cpu | cuda)")
     p.add_argument("--policy-option", type=parse_option, action="append", default=[], metavar="KEY=VALUE",
                    help="more loader options, repeatable (e.g. n_action_steps=5); values are parsed as YAML")
