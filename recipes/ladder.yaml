@@ -36,6 +36,7 @@ vars:
   steps_long: 4500               # small_grouped for the epochs lever: about 100 min alone on one core (1.3 s a step)
   steps_short: 3000              # section 13: the shorter main run that leaves room for its refit in about 100 min
   steps_budget: 6000             # section 19: small_dart_xyz_short's run for twice its steps, alone on two threads
+  steps_budget_long: 8000        # section 20: the same for 8000 steps, with its refit inside the 2 hours
   refit_short_steps: 1000        # section 13: that run's refit
   head_lr_scale: 3.0             # section 13: the continuous head's rate as a multiple of train.lr
   refit_steps: 2000              # the head lever: steps of the continuous head's refit on its frozen backbone
@@ -270,7 +271,8 @@ stages:
     foreach: [{lever: [headlr], steps: ["{steps_long}"], scale: ["{head_lr_scale}"], wm: ["0.2"]},
               {lever: [short], steps: ["{steps_short}"], scale: ["1.0"], wm: ["0.2"]},
               {lever: [short_wm0], steps: ["{steps_short}"], scale: ["1.0"], wm: ["0.0"]},
-              {lever: [budget], steps: ["{steps_budget}"], scale: ["1.0"], wm: ["0.2"]}]
+              {lever: [budget], steps: ["{steps_budget}"], scale: ["1.0"], wm: ["0.2"]},
+              {lever: [budget_long], steps: ["{steps_budget_long}"], scale: ["1.0"], wm: ["0.2"]}]
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}",
           "name=small_dart_xyz_{lever}", "out_dir={out}", "data.datasets=[{out}/data/{suite},{out}/data/{suite}_dart_xyz]",
           "data.tokenizers={out}/tokenizers", "data.cache_dir={out}/cache", "train.steps={steps}",
@@ -283,14 +285,16 @@ stages:
           --steps, "{refit_short_steps}"]
     outputs: ["{out}/small_dart_xyz_short_refit/head_refit.json"]
   - name: "eval_{run}_continuous"
-    foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short, small_dart_xyz_short_wm0, small_dart_xyz_budget]}]
+    foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short, small_dart_xyz_short_wm0, small_dart_xyz_budget,
+                     small_dart_xyz_budget_long]}]
     run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, continuous, --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_continuous"]
     outputs: ["{out}/eval/{run}_continuous/results.json"]
   # their discrete heads (parallel decoding), on the same 100 episodes
   - name: "eval_{run}_discrete"
-    foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short, small_dart_xyz_short_wm0, small_dart_xyz_budget]}]
+    foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short, small_dart_xyz_short_wm0, small_dart_xyz_budget,
+                     small_dart_xyz_budget_long]}]
     run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, discrete, --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_discrete"]
@@ -321,6 +325,29 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_continuous"]
     outputs: ["{out}/eval/{run}_continuous/results.json"]
+  # Section 20, the continuous head's form at evaluation: section 19's refit head with z and the gripper (dims 2, 6)
+  # from the discrete head of the same backbone (`--mode hybrid`), and with z alone from it:
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_refit_hybrid,eval_small_dart_xyz_budget_refit_hybrid_z
+  - name: "eval_small_dart_xyz_budget_refit_{hybrid}"
+    foreach: [{hybrid: [hybrid], dims: ["[2,6]"]}, {hybrid: [hybrid_z], dims: ["[2]"]}]
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_refit", --mode, hybrid, --policy-option,
+          "discrete_dims={dims}", --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}",
+          --first-init-state, "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}",
+          --out, "{out}/eval/small_dart_xyz_budget_refit_{hybrid}"]
+    outputs: ["{out}/eval/small_dart_xyz_budget_refit_{hybrid}/results.json"]
+  # Section 20, the continuous head's form in training: section 19's refit, with z classified into the head's bins
+  # (--binned-dims 2; the rest of the head regressed as before), alone on both cores:
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only refit_small_dart_xyz_budget_binz
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_binz_continuous
+  - name: refit_small_dart_xyz_budget_binz
+    run: [rynn-refit-head, "{out}/small_dart_xyz_budget/checkpoints/last", --out,
+          "{out}/small_dart_xyz_budget_binz", --steps, "{refit_steps}", --binned-dims, "2"]
+    outputs: ["{out}/small_dart_xyz_budget_binz/head_refit.json"]
+  - name: eval_small_dart_xyz_budget_binz_continuous
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_binz", --mode, continuous, --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_budget_binz_continuous"]
+    outputs: ["{out}/eval/small_dart_xyz_budget_binz_continuous/results.json"]
   # Section 15, augmentation that survives tokenisation (the issue's lever 3): small_dart_xyz_short_refit_full's
   # configuration, trained on {shifts} shifted encodings of every episode's frames beside the recorded ones (one
   # random shift of up to 4 px an episode and variant, as DrQ's random shift; rynn/data/cache.py), so an epoch is

@@ -73,8 +73,20 @@ class ContinuousHeadConfig:
     num_heads: int = 4
     mlp_ratio: int = 4
     dropout: float = 0.0
+    # Action dimensions the head classifies into n_bins uniform bins of [-1, 1] (cross-entropy, the argmax bin's
+    # centre at inference) instead of regressing them (L1), as the discrete head does: z, the descent and the
+    # lift, which an L1 head follows less closely (docs/RESULTS.md sections 19-20). Their CE joins the head's L1
+    # with weight bin_weight (the main loss's ratio of action CE to alpha * L1 is 1 : 10).
+    binned_dims: tuple[int, ...] = ()
+    n_bins: int = 256
+    bin_weight: float = 0.1
 
     def __post_init__(self) -> None:
+        self.binned_dims = tuple(int(d) for d in self.binned_dims)
+        _check(len(set(self.binned_dims)) == len(self.binned_dims) and all(d >= 0 for d in self.binned_dims),
+               f"head.binned_dims must be distinct action dimensions >= 0, got {self.binned_dims}")
+        _check(self.n_bins >= 2 and self.bin_weight >= 0,
+               f"head.n_bins must be >= 2 and head.bin_weight >= 0, got {self.n_bins}, {self.bin_weight}")
         for name in ("hidden_size", "num_layers", "num_heads", "mlp_ratio"):
             _check(getattr(self, name) > 0, f"head.{name} must be > 0, got {getattr(self, name)}")
         _check(

@@ -21,7 +21,7 @@ from rynn.model import backbone as bb
 from rynn.model.config import RynnConfig
 from rynn.model.continuous_head import ContinuousActionHead
 from rynn.model.image_embed import ImageEmbedding, image_grid_index
-from rynn.model.losses import check_batch, l1_loss, token_losses
+from rynn.model.losses import check_batch, token_losses
 from rynn.model.mask import build_attention_mask, build_block_mask
 from rynn.model.value_embed import ValueEmbedding
 
@@ -133,10 +133,12 @@ class RynnModel(nn.Module):
             # zero that keeps every parameter in the graph, as DDP wants).
             rows = (batch[KIND] == KIND_VLA).nonzero().squeeze(1)  # (B_vla,)
             rows = rows if len(rows) else torch.zeros(1, dtype=torch.long, device=hidden.device)
-            pred = self.continuous_actions(hidden[rows], batch[SEGMENT_IDS][rows])  # (B_vla, K, A)
+            prompt, p = prompt_prefix(batch[SEGMENT_IDS][rows])
             step_mask = batch[ACTION_MASK][rows] & (batch[KIND][rows] == KIND_VLA)[:, None]  # (B_vla, K)
-            terms["action_l1"] = l1_loss(pred, batch[ACTIONS][rows], step_mask)
-            loss = loss + cfg.loss.alpha * terms["action_l1"]
+            head_loss, head_terms = self.action_head.loss(hidden[rows][:, :p], prompt[:, :p], batch[ACTIONS][rows],
+                                                          step_mask)
+            terms.update(head_terms)
+            loss = loss + cfg.loss.alpha * head_loss
         names = ["acc/action_token" if k == "action_acc" else f"loss/{k}" for k in terms] + ["loss/total"]
         values = torch.stack([v.detach().float() for v in [*terms.values(), loss]]).tolist()  # one device sync
         return loss, dict(zip(names, values, strict=True))

@@ -13,9 +13,13 @@ policy's own states) to the training split, or with `extra_first_frames` only th
 episodes; the held-out split stays the run's. The backbone, the LM head and the
 tokenizers are unchanged, so the discrete head of the output folder is the checkpoint's.
 
+`binned_dims` gives the refit head a classifier over bins for those dimensions (model.head.binned_dims,
+rynn/model/continuous_head.py), started fresh beside the checkpoint's trained head.
+
 The output is the checkpoint folder (without its training state) with the refit head's weights and
-`head_refit.json` (the source, the settings, the held-out L1 before and after). The data order is a pure function
-of (seed, step); an interrupted refit saves its state in the output folder and the same command resumes it.
+`head_refit.json` (the source, the settings, the held-out L1 before and after, overall and per action
+dimension). The data order is a pure function of (seed, step); an interrupted refit saves its state in the output
+folder and the same command resumes it.
 """
 
 from __future__ import annotations
@@ -36,7 +40,6 @@ from tqdm import tqdm
 
 from rynn.config import option
 from rynn.constants import ACTION_MASK, ACTIONS, INPUT_IDS, SEGMENT_IDS
-from rynn.model.losses import l1_loss
 from rynn.model.rynn_model import prompt_prefix
 from rynn.runs import TRAIN_CONFIG_FILE
 from rynn.training.data import StepBatches
@@ -65,6 +68,10 @@ class HeadRefitConfig:
     extra_datasets: str = option("", help="comma-separated LeRobot datasets (e.g. a rynn-record --driver recording) "
                                           "whose every policy sample joins the training split, tokenised into the "
                                           "run's cache_dir; the held-out split stays the run's")
+    binned_dims: str = option("", help="comma-separated action dimensions (e.g. 2: z) the refit head classifies into "
+                                       "bins instead of regressing (model.head.binned_dims; its classifier starts "
+                                       "fresh, the rest of the head from the checkpoint's); empty: the checkpoint's "
+                                       "head as it is")
     extra_first_frames: int = option(0, help="of the extra datasets, keep only the samples of each episode's first "
                                              "N frames (a driven episode's approach and first grasp, not the "
                                              "retries after a failed one); 0: every frame")
@@ -78,9 +85,19 @@ class HeadRefitConfig:
                              f"{self.extra_first_frames}")
         if self.extra_first_frames and not self.extra_datasets:
             raise ValueError("head refit: extra_first_frames cuts the extra datasets' episodes; set extra_datasets")
+        try:
+            self.binned()
+        except ValueError:
+            raise ValueError(f"head refit: binned_dims must be comma-separated action dimensions, got "
+                             f"{self.binned_dims!r}") from None
         if self.lr <= 0 or not 0 <= self.min_lr_ratio <= 1:
             raise ValueError(f"head refit: lr must be > 0 and min_lr_ratio in [0, 1], got {self.lr}, "
                              f"{self.min_lr_ratio}")
+
+    def binned(self) -> tuple[int, ...] | None:
+        """The dimensions to bin, or None to keep the checkpoint's head."""
+        dims = [d.strip() for d in self.binned_dims.split(",") if d.strip()]
+        return tuple(sorted({int(d) for d in dims})) if dims else None
 
     def lr_at(self, step: int) -> float:
         """Cosine from lr to lr * min_lr_ratio over `steps` (no warm-up: the head starts trained)."""
@@ -148,18 +165,39 @@ def prompt_features(model: torch.nn.Module, items: Sequence[tuple[Dataset, int]]
 
 
 @torch.no_grad()
-def head_l1(head: torch.nn.Module, feats: PromptFeatures, batch_size: int = 256) -> float:
-    """The head's mean L1 over every real chunk step and action dimension of `feats` (the main loss's L1)."""
+def head_errors(head: torch.nn.Module, feats: PromptFeatures, batch_size: int = 256) -> np.ndarray:
+    """The head's mean absolute error (A,) per action dimension over every real chunk step of `feats` (binned
+    dimensions at their argmax bin's centre, as the policy acts)."""
     was_training = head.training
     head.eval()
     total, count = 0.0, 0
     for s in range(0, len(feats), batch_size):
         hidden, mask, actions, step_mask = feats.rows(slice(s, s + batch_size))
-        per_step = (head(hidden, mask).float() - actions).abs().mean(dim=-1)  # (B, K)
-        total += float(per_step[step_mask].sum())
+        err = (head(hidden, mask).float() - actions).abs()  # (B, K, A)
+        total = total + err[step_mask].sum(dim=0).double()
         count += int(step_mask.sum())
     head.train(was_training)
-    return total / max(count, 1)
+    return (total / max(count, 1)).numpy() if count else np.zeros(feats.actions.shape[-1])
+
+
+def head_l1(head: torch.nn.Module, feats: PromptFeatures, batch_size: int = 256) -> float:
+    """The head's mean L1 over every real chunk step and action dimension of `feats` (the main loss's L1)."""
+    return float(head_errors(head, feats, batch_size).mean())
+
+
+def binned_head(model: torch.nn.Module, dims: tuple[int, ...]) -> None:
+    """Give `model` a continuous head that bins `dims`: the same architecture and weights, a fresh bin classifier
+    (model.config.head records it, so the saved folder loads as such)."""
+    from rynn.model.continuous_head import ContinuousActionHead
+
+    old = model.action_head
+    model.config.head = replace(model.config.head, binned_dims=dims)
+    head = ContinuousActionHead(model.config.head, old.proj.in_features, old.chunk_size, old.action_dim)
+    weights = {k: v for k, v in old.state_dict().items() if not k.startswith("bin_logits.")}
+    missing, unexpected = head.load_state_dict(weights, strict=False)
+    if unexpected or any(not k.startswith("bin_logits.") for k in missing):
+        raise RuntimeError(f"binned head: unexpected {unexpected}, missing {missing}")
+    model.action_head = head.to(old.proj.weight.device)
 
 
 def refit_head(checkpoint: str | Path, out: str | Path, config: HeadRefitConfig | None = None,
@@ -200,6 +238,9 @@ def refit_head(checkpoint: str | Path, out: str | Path, config: HeadRefitConfig 
                            progress)
     extract_s = time.perf_counter() - t0
 
+    source_head = model.action_head  # "before" is the checkpoint's head, as it acts, also when the refit bins
+    if cfg.binned() is not None and cfg.binned() != tuple(model.config.head.binned_dims):
+        binned_head(model, cfg.binned())
     head = model.action_head
     head.train()
     for p in model.parameters():
@@ -209,7 +250,7 @@ def refit_head(checkpoint: str | Path, out: str | Path, config: HeadRefitConfig 
     optimizer = torch.optim.AdamW(head.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     state_path = out / STATE_FILE
     probe = train.subset(TRAIN_PROBE)
-    step, before, fit_before, fit_s = 0, None, None, 0.0
+    step, before, fit_before, fit_s, dims_before = 0, None, None, 0.0, None
     rng = torch.Generator().manual_seed(cfg.seed).get_state()  # the head's dropout draws, saved with the state
     if state_path.is_file():
         state = torch.load(state_path, weights_only=True)
@@ -220,20 +261,22 @@ def refit_head(checkpoint: str | Path, out: str | Path, config: HeadRefitConfig 
         optimizer.load_state_dict(state["optimizer"])
         step, fit_s = int(state["step"]), float(state["fit_s"])
         before, fit_before = float(state["held_out_l1_before"]), float(state["train_l1_before"])
-        rng = state["rng"]
+        dims_before, rng = list(state["held_out_error_per_dim_before"]), state["rng"]
     else:
         if out.exists() and any(out.iterdir()):
             raise FileExistsError(f"{out} exists and is not a refit in progress; pick another --out or delete it")
         # a refit of a refit folder leaves out the source's report and state: they describe the source's refit
         shutil.copytree(checkpoint, out, ignore=shutil.ignore_patterns("training_state", REPORT_FILE, STATE_FILE),
                         dirs_exist_ok=True)
-        before, fit_before = head_l1(head, held), head_l1(head, probe)
+        dims_before = [round(float(e), 6) for e in head_errors(source_head, held)]
+        before, fit_before = head_l1(source_head, held), head_l1(source_head, probe)
 
     def save_state() -> None:
         tmp = state_path.with_suffix(".tmp")
         torch.save({"checkpoint": str(checkpoint.resolve()), "config": asdict(cfg), "step": step,
                     "head": head.state_dict(), "optimizer": optimizer.state_dict(), "rng": torch.get_rng_state(),
-                    "held_out_l1_before": before, "train_l1_before": fit_before, "fit_s": fit_s}, tmp)
+                    "held_out_l1_before": before, "train_l1_before": fit_before, "fit_s": fit_s,
+                    "held_out_error_per_dim_before": dims_before}, tmp)
         tmp.replace(state_path)
 
     order = StepBatches(len(train), cfg.batch_size, cfg.seed, start=0, rank=0, world=1)
@@ -248,7 +291,7 @@ def refit_head(checkpoint: str | Path, out: str | Path, config: HeadRefitConfig 
                 for group in optimizer.param_groups:
                     group["lr"] = cfg.lr_at(step)
                 hidden, mask, actions, step_mask = train.rows(torch.tensor(order.batch(step)))
-                loss = l1_loss(head(hidden, mask), actions, step_mask)
+                loss, _ = head.loss(hidden, mask, actions, step_mask)
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 torch.nn.utils.clip_grad_norm_(head.parameters(), cfg.grad_clip)
@@ -275,7 +318,10 @@ def refit_head(checkpoint: str | Path, out: str | Path, config: HeadRefitConfig 
     model.save_pretrained(out)  # config and weights; tokenizers, layout and LeRobot files are the checkpoint's
     report = {"source": str(checkpoint), "config": asdict(cfg), "train_samples": len(train),
               "held_out_samples": len(held), "held_out_l1_before": round(before, 6),
-              "held_out_l1_after": round(held_l1, 6), "train_probe_samples": len(probe),
+              "held_out_l1_after": round(held_l1, 6),
+              "held_out_error_per_dim_before": dims_before,
+              "held_out_error_per_dim_after": [round(float(e), 6) for e in head_errors(head, held)],
+              "train_probe_samples": len(probe),
               "train_l1_before": round(fit_before, 6), "train_l1_after": round(head_l1(head, probe), 6),
               "extract_seconds": round(extract_s, 1),
               "fit_seconds": round(fit_s, 1)}

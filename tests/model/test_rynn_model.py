@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import pytest
 import torch
@@ -54,6 +55,21 @@ def test_the_continuous_head_reads_policy_samples_only_and_stays_in_the_graph(ti
     assert logs["loss/action_l1"] == 0.0
     grads = [p.grad for p in model.action_head.parameters()]
     assert all(g is not None and not g.any() for g in grads)
+
+
+def test_a_binned_head_adds_its_weighted_bin_ce_to_the_loss(tiny_config, vocab):
+    """head.binned_dims: the main loss is the discrete terms + alpha * (L1 of the regressed dims + bin_weight *
+    bin CE), and the saved config rebuilds the same head."""
+    cfg = dataclasses.replace(tiny_config, head=dataclasses.replace(tiny_config.head, binned_dims=(1,), n_bins=8))
+    model = _model(cfg)
+    loss, logs = model(make_batch(vocab, n_vla=2, n_wm=1))
+    w = cfg.loss
+    head = w.alpha * (logs["loss/action_l1"] + cfg.head.bin_weight * logs["loss/action_bin_ce"])
+    assert loss.item() == pytest.approx(w.w_action * logs["loss/action_ce"] + w.w_img * logs["loss/image_ce"] + head,
+                                        rel=1e-5)
+    assert logs["loss/action_bin_ce"] > 1.0  # untrained: near log(8)
+    rebuilt = type(cfg).from_dict(json.loads(json.dumps(cfg.to_dict())))  # as config.json stores it
+    assert rebuilt.head.binned_dims == (1,) and RynnModel(rebuilt).action_head.binned == (1,)
 
 
 def _step_positions(batch, row: int, step: int) -> torch.Tensor:

@@ -217,6 +217,16 @@ def test_ladder_rungs_differ_in_their_lever():
     assert sorted(set(budget) ^ {p.fill(a) for a in full.run}) == [
         "runs/ladder/small_dart_xyz_budget/checkpoints/last", "runs/ladder/small_dart_xyz_budget_refit",
         "runs/ladder/small_dart_xyz_short/checkpoints/last", "runs/ladder/small_dart_xyz_short_refit_full"]
+    binz = [p.fill(a) for a in stage["refit_small_dart_xyz_budget_binz"].run]  # section 19's refit, z binned
+    assert sorted(set(binz) ^ set(budget)) == [
+        "--binned-dims", "2", "runs/ladder/small_dart_xyz_budget_binz", "runs/ladder/small_dart_xyz_budget_refit"]
+    assert sorted(set(runs["small_dart_xyz_budget_long"]) ^ set(runs["small_dart_xyz_budget"])) == [  # more steps
+        "name=small_dart_xyz_budget", "name=small_dart_xyz_budget_long", "train.steps=6000", "train.steps=8000"]
+    hybrid = [p.fill(a) for a in stage["eval_small_dart_xyz_budget_refit_hybrid"].run]  # the refit head, z from bins
+    plain = [p.fill(a) for a in stage["eval_small_dart_xyz_budget_refit_continuous"].run]
+    assert sorted(set(hybrid) ^ set(plain)) == [
+        "--policy-option", "continuous", "discrete_dims=[2,6]", "hybrid",
+        "runs/ladder/eval/small_dart_xyz_budget_refit_continuous", "runs/ladder/eval/small_dart_xyz_budget_refit_hybrid"]
     assert p.stages[-1].builtin == "results"
 
 

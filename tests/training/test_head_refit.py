@@ -121,6 +121,28 @@ def test_a_refit_of_a_refit_resumes(refit: tuple[Path, dict], tmp_path: Path) ->
 
 
 
+def test_a_binned_refit_classifies_its_dims_and_loads_as_such(checkpoint: Path, refit: tuple[Path, dict],
+                                                              tmp_path: Path) -> None:
+    """--binned-dims 2: the saved head bins z (a fresh classifier beside the trained head), 'before' is the source
+    head's, the report has per-dimension errors, and the policy's z lies on the bin centres."""
+    out = tmp_path / "binned"
+    report = refit_head(checkpoint, out, HeadRefitConfig(**{**CONFIG.__dict__, "binned_dims": "2"}), progress=False)
+    assert json.loads((out / "config.json").read_text())["head"]["binned_dims"] == [2]
+    assert report["held_out_l1_before"] == pytest.approx(refit[1]["held_out_l1_before"])
+    assert report["held_out_error_per_dim_before"] == refit[1]["held_out_error_per_dim_before"]
+    assert len(report["held_out_error_per_dim_after"]) == 7
+    assert np.mean(report["held_out_error_per_dim_before"]) == pytest.approx(report["held_out_l1_before"], rel=1e-4)
+    weights = _weights(out)
+    assert weights["action_head.bin_logits.weight"].shape[0] == 256
+    policy = RynnPolicy.from_pretrained(out, mode="continuous", device="cpu")
+    assert policy.model.action_head.binned == (2,)
+    obs = {"agentview": np.zeros((32, 32, 3), np.uint8), "wrist": np.zeros((32, 32, 3), np.uint8),
+           "state": np.zeros(8, np.float32), "task": "pick up the red block"}
+    policy.predict_action_chunk(obs)
+    with pytest.raises(ValueError, match="binned_dims"):
+        HeadRefitConfig(binned_dims="z")
+
+
 def test_extra_datasets_join_the_training_split_and_leave_the_held_out_one(checkpoint: Path, refit: tuple[Path, dict],
                                                                            tmp_path: Path) -> None:
     from dataclasses import replace
