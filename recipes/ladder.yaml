@@ -336,18 +336,23 @@ stages:
           --out, "{out}/eval/small_dart_xyz_budget_refit_{hybrid}"]
     outputs: ["{out}/eval/small_dart_xyz_budget_refit_{hybrid}/results.json"]
   # Section 20, the continuous head's form in training: section 19's refit, with z classified into the head's bins
-  # (--binned-dims 2; the rest of the head regressed as before), alone on both cores:
+  # (--binned-dims 2; the rest of the head regressed as before), of section 19's backbone and of the 8000-step
+  # small_dart_xyz_budget_long (train_small_dart_xyz_budget_long above), each alone on both cores:
   #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only refit_small_dart_xyz_budget_binz
   #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_binz_continuous
-  - name: refit_small_dart_xyz_budget_binz
-    run: [rynn-refit-head, "{out}/small_dart_xyz_budget/checkpoints/last", --out,
-          "{out}/small_dart_xyz_budget_binz", --steps, "{refit_steps}", --binned-dims, "2"]
-    outputs: ["{out}/small_dart_xyz_budget_binz/head_refit.json"]
-  - name: eval_small_dart_xyz_budget_binz_continuous
-    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_binz", --mode, continuous, --suite, "{suite}",
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_budget_long,refit_small_dart_xyz_budget_long_binz
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_long_binz_continuous,eval_small_dart_xyz_budget_long_discrete
+  - name: "refit_{run}_binz"
+    foreach: [{run: [small_dart_xyz_budget, small_dart_xyz_budget_long]}]
+    run: [rynn-refit-head, "{out}/{run}/checkpoints/last", --out, "{out}/{run}_binz", --steps, "{refit_steps}",
+          --binned-dims, "2"]
+    outputs: ["{out}/{run}_binz/head_refit.json"]
+  - name: "eval_{run}_binz_continuous"
+    foreach: [{run: [small_dart_xyz_budget, small_dart_xyz_budget_long]}]
+    run: [rynn-eval, --policy, "{out}/{run}_binz", --mode, continuous, --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
-          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_budget_binz_continuous"]
-    outputs: ["{out}/eval/small_dart_xyz_budget_binz_continuous/results.json"]
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_binz_continuous"]
+    outputs: ["{out}/eval/{run}_binz_continuous/results.json"]
   # Section 15, augmentation that survives tokenisation (the issue's lever 3): small_dart_xyz_short_refit_full's
   # configuration, trained on {shifts} shifted encodings of every episode's frames beside the recorded ones (one
   # random shift of up to 4 px an episode and variant, as DrQ's random shift; rynn/data/cache.py), so an epoch is

@@ -222,6 +222,10 @@ def test_ladder_rungs_differ_in_their_lever():
         "--binned-dims", "2", "runs/ladder/small_dart_xyz_budget_binz", "runs/ladder/small_dart_xyz_budget_refit"]
     assert sorted(set(runs["small_dart_xyz_budget_long"]) ^ set(runs["small_dart_xyz_budget"])) == [  # more steps
         "name=small_dart_xyz_budget", "name=small_dart_xyz_budget_long", "train.steps=6000", "train.steps=8000"]
+    long_binz = [p.fill(a) for a in stage["refit_small_dart_xyz_budget_long_binz"].run]  # the same refit of it
+    assert sorted(set(long_binz) ^ set(binz)) == [
+        "runs/ladder/small_dart_xyz_budget/checkpoints/last", "runs/ladder/small_dart_xyz_budget_binz",
+        "runs/ladder/small_dart_xyz_budget_long/checkpoints/last", "runs/ladder/small_dart_xyz_budget_long_binz"]
     hybrid = [p.fill(a) for a in stage["eval_small_dart_xyz_budget_refit_hybrid"].run]  # the refit head, z from bins
     plain = [p.fill(a) for a in stage["eval_small_dart_xyz_budget_refit_continuous"].run]
     assert sorted(set(hybrid) ^ set(plain)) == [
