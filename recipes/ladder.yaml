@@ -314,13 +314,17 @@ stages:
   #   rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_budget,refit_small_dart_xyz_budget
   #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_refit_continuous,eval_small_dart_xyz_budget_discrete
   #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_continuous      (its head before the refit)
-  - name: refit_small_dart_xyz_budget
-    run: [rynn-refit-head, "{out}/small_dart_xyz_budget/checkpoints/last", --out, "{out}/small_dart_xyz_budget_refit",
-          --steps, "{refit_steps}"]
-    outputs: ["{out}/small_dart_xyz_budget_refit/head_refit.json"]
-  # the refit heads of sections 13, 14 and 19: a refit's folder is the policy
+  # Section 20's control runs the same refit of the 8000-step backbone (small_dart_xyz_budget_long, below):
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only refit_small_dart_xyz_budget_long
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_long_refit_continuous
+  - name: "refit_{run}"
+    foreach: [{run: [small_dart_xyz_budget, small_dart_xyz_budget_long]}]
+    run: [rynn-refit-head, "{out}/{run}/checkpoints/last", --out, "{out}/{run}_refit", --steps, "{refit_steps}"]
+    outputs: ["{out}/{run}_refit/head_refit.json"]
+  # the refit heads of sections 13, 14, 19 and 20: a refit's folder is the policy
   - name: "eval_{run}_continuous"
-    foreach: [{run: [small_dart_xyz_short_refit, small_dart_xyz_short_refit_full, small_dart_xyz_budget_refit]}]
+    foreach: [{run: [small_dart_xyz_short_refit, small_dart_xyz_short_refit_full, small_dart_xyz_budget_refit,
+                     small_dart_xyz_budget_long_refit]}]
     run: [rynn-eval, --policy, "{out}/{run}", --mode, continuous, --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_continuous"]

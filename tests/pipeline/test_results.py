@@ -222,6 +222,10 @@ def test_ladder_rungs_differ_in_their_lever():
         "--binned-dims", "2", "runs/ladder/small_dart_xyz_budget_binz", "runs/ladder/small_dart_xyz_budget_refit"]
     assert sorted(set(runs["small_dart_xyz_budget_long"]) ^ set(runs["small_dart_xyz_budget"])) == [  # more steps
         "name=small_dart_xyz_budget", "name=small_dart_xyz_budget_long", "train.steps=6000", "train.steps=8000"]
+    long_refit = [p.fill(a) for a in stage["refit_small_dart_xyz_budget_long"].run]  # the plain refit: the control
+    assert sorted(set(long_refit) ^ set(budget)) == [
+        "runs/ladder/small_dart_xyz_budget/checkpoints/last", "runs/ladder/small_dart_xyz_budget_long/checkpoints/last",
+        "runs/ladder/small_dart_xyz_budget_long_refit", "runs/ladder/small_dart_xyz_budget_refit"]
     long_binz = [p.fill(a) for a in stage["refit_small_dart_xyz_budget_long_binz"].run]  # the same refit of it
     assert sorted(set(long_binz) ^ set(binz)) == [
         "runs/ladder/small_dart_xyz_budget/checkpoints/last", "runs/ladder/small_dart_xyz_budget_binz",
@@ -230,7 +234,8 @@ def test_ladder_rungs_differ_in_their_lever():
     plain = [p.fill(a) for a in stage["eval_small_dart_xyz_budget_refit_continuous"].run]
     assert sorted(set(hybrid) ^ set(plain)) == [
         "--policy-option", "continuous", "discrete_dims=[2,6]", "hybrid",
-        "runs/ladder/eval/small_dart_xyz_budget_refit_continuous", "runs/ladder/eval/small_dart_xyz_budget_refit_hybrid"]
+        "runs/ladder/eval/small_dart_xyz_budget_refit_continuous",
+        "runs/ladder/eval/small_dart_xyz_budget_refit_hybrid"]
     assert p.stages[-1].builtin == "results"
 
 
