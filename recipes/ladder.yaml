@@ -37,7 +37,7 @@ vars:
   steps_short: 3000              # section 13: the shorter main run that leaves room for its refit in about 100 min
   steps_budget: 6000             # section 19: small_dart_xyz_short's run for twice its steps, alone on two threads
   steps_budget_long: 8000        # section 20: the same for 8000 steps, with its refit inside the 2 hours
-  steps_budget_12k: 12000        # section 21: the same for 12,000 steps, the most that leaves the refit inside the 2 hours
+  steps_budget_16k: 16000        # section 21: the same for 16,000 steps, the most that leaves the refit inside the 2 hours
   refit_short_steps: 1000        # section 13: that run's refit
   head_lr_scale: 3.0             # section 13: the continuous head's rate as a multiple of train.lr
   refit_steps: 2000              # the head lever: steps of the continuous head's refit on its frozen backbone
@@ -274,7 +274,7 @@ stages:
               {lever: [short_wm0], steps: ["{steps_short}"], scale: ["1.0"], wm: ["0.0"]},
               {lever: [budget], steps: ["{steps_budget}"], scale: ["1.0"], wm: ["0.2"]},
               {lever: [budget_long], steps: ["{steps_budget_long}"], scale: ["1.0"], wm: ["0.2"]},
-              {lever: [budget_12k], steps: ["{steps_budget_12k}"], scale: ["1.0"], wm: ["0.2"]}]
+              {lever: [budget_16k], steps: ["{steps_budget_16k}"], scale: ["1.0"], wm: ["0.2"]}]
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}",
           "name=small_dart_xyz_{lever}", "out_dir={out}", "data.datasets=[{out}/data/{suite},{out}/data/{suite}_dart_xyz]",
           "data.tokenizers={out}/tokenizers", "data.cache_dir={out}/cache", "train.steps={steps}",
@@ -288,7 +288,7 @@ stages:
     outputs: ["{out}/small_dart_xyz_short_refit/head_refit.json"]
   - name: "eval_{run}_continuous"
     foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short, small_dart_xyz_short_wm0, small_dart_xyz_budget,
-                     small_dart_xyz_budget_long, small_dart_xyz_budget_12k]}]
+                     small_dart_xyz_budget_long, small_dart_xyz_budget_16k]}]
     run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, continuous, --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_continuous"]
@@ -296,7 +296,7 @@ stages:
   # their discrete heads (parallel decoding), on the same 100 episodes
   - name: "eval_{run}_discrete"
     foreach: [{run: [small_dart_xyz_headlr, small_dart_xyz_short, small_dart_xyz_short_wm0, small_dart_xyz_budget,
-                     small_dart_xyz_budget_long, small_dart_xyz_budget_12k]}]
+                     small_dart_xyz_budget_long, small_dart_xyz_budget_16k]}]
     run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, discrete, --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_discrete"]
@@ -319,18 +319,18 @@ stages:
   # Section 20's control runs the same refit of the 8000-step backbone (small_dart_xyz_budget_long, below):
   #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only refit_small_dart_xyz_budget_long
   #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_long_refit_continuous
-  # Section 21 spends the rest of the 2 hours on the steps: small_dart_xyz_budget_12k, {steps_budget_12k} steps, and
+  # Section 21 spends the rest of the 2 hours on the steps: small_dart_xyz_budget_16k, {steps_budget_16k} steps, and
   # the same refit, each alone on both cores:
-  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_budget_12k,refit_small_dart_xyz_budget_12k
-  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_12k_refit_continuous,eval_small_dart_xyz_budget_12k_discrete
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_budget_16k,refit_small_dart_xyz_budget_16k
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_16k_refit_continuous,eval_small_dart_xyz_budget_16k_discrete
   - name: "refit_{run}"
-    foreach: [{run: [small_dart_xyz_budget, small_dart_xyz_budget_long, small_dart_xyz_budget_12k]}]
+    foreach: [{run: [small_dart_xyz_budget, small_dart_xyz_budget_long, small_dart_xyz_budget_16k]}]
     run: [rynn-refit-head, "{out}/{run}/checkpoints/last", --out, "{out}/{run}_refit", --steps, "{refit_steps}"]
     outputs: ["{out}/{run}_refit/head_refit.json"]
   # the refit heads of sections 13, 14, 19, 20 and 21: a refit's folder is the policy
   - name: "eval_{run}_continuous"
     foreach: [{run: [small_dart_xyz_short_refit, small_dart_xyz_short_refit_full, small_dart_xyz_budget_refit,
-                     small_dart_xyz_budget_long_refit, small_dart_xyz_budget_12k_refit]}]
+                     small_dart_xyz_budget_long_refit, small_dart_xyz_budget_16k_refit]}]
     run: [rynn-eval, --policy, "{out}/{run}", --mode, continuous, --suite, "{suite}",
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_continuous"]
