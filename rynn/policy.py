@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from rynn import decoding as dec
-from rynn.constants import ACTION_DIM, GRIPPER, GRIPPER_CLOSED, GRIPPER_OPEN
+from rynn.constants import GRIPPER, GRIPPER_CLOSED, GRIPPER_OPEN, parse_action_dims
 from rynn.data.samples import SampleBuilder, SampleConfig, VLAPrompt
 from rynn.loading import load_for_inference
 from rynn.model.rynn_model import RynnModel
@@ -61,7 +61,7 @@ class PolicyConfig:
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ValueError(f"policy mode must be one of {MODES}, got {self.mode!r}")
-        self.discrete_dims = _action_dims(self.discrete_dims)
+        self.discrete_dims = parse_action_dims(self.discrete_dims, "discrete_dims")
         if self.decoding not in DECODINGS:
             raise ValueError(f"policy decoding must be one of {DECODINGS}, got {self.decoding!r}")
         if self.n_action_steps is not None and self.n_action_steps < 1:
@@ -70,21 +70,6 @@ class PolicyConfig:
             raise ValueError(f"temperature must be >= 0, got {self.temperature}")
         if self.top_k is not None and self.top_k < 1:
             raise ValueError(f"top_k must be >= 1 or None, got {self.top_k}")
-
-
-def _action_dims(dims: Sequence[int] | str | int) -> tuple[int, ...]:
-    """Action dimensions as a sorted tuple from a list, an int or a comma-separated string; each in [0, ACTION_DIM)."""
-    if isinstance(dims, str):
-        items = [d.strip() for d in dims.split(",") if d.strip()]
-    else:
-        items = [dims] if isinstance(dims, int) else list(dims)
-    try:
-        out = tuple(sorted({int(d) for d in items}))
-    except (TypeError, ValueError):
-        raise ValueError(f"discrete_dims must be action dimensions (ints), got {dims!r}") from None
-    if not out or out[0] < 0 or out[-1] >= ACTION_DIM:
-        raise ValueError(f"discrete_dims must name action dimensions in [0, {ACTION_DIM}), got {dims!r}")
-    return out
 
 
 class FrameHistory:

@@ -39,7 +39,7 @@ from torch.utils.data import Dataset
 from tqdm import tqdm
 
 from rynn.config import option
-from rynn.constants import ACTION_MASK, ACTIONS, INPUT_IDS, SEGMENT_IDS
+from rynn.constants import ACTION_MASK, ACTIONS, INPUT_IDS, SEGMENT_IDS, parse_action_dims
 from rynn.model.rynn_model import prompt_prefix
 from rynn.runs import TRAIN_CONFIG_FILE
 from rynn.training.data import StepBatches
@@ -85,19 +85,16 @@ class HeadRefitConfig:
                              f"{self.extra_first_frames}")
         if self.extra_first_frames and not self.extra_datasets:
             raise ValueError("head refit: extra_first_frames cuts the extra datasets' episodes; set extra_datasets")
-        try:
-            self.binned()
-        except ValueError:
-            raise ValueError(f"head refit: binned_dims must be comma-separated action dimensions, got "
-                             f"{self.binned_dims!r}") from None
+        self.binned()  # raises on a bad value
         if self.lr <= 0 or not 0 <= self.min_lr_ratio <= 1:
             raise ValueError(f"head refit: lr must be > 0 and min_lr_ratio in [0, 1], got {self.lr}, "
                              f"{self.min_lr_ratio}")
 
     def binned(self) -> tuple[int, ...] | None:
         """The dimensions to bin, or None to keep the checkpoint's head."""
-        dims = [d.strip() for d in self.binned_dims.split(",") if d.strip()]
-        return tuple(sorted({int(d) for d in dims})) if dims else None
+        if not self.binned_dims.strip():
+            return None
+        return parse_action_dims(self.binned_dims, "head refit: binned_dims (comma-separated)")
 
     def lr_at(self, step: int) -> float:
         """Cosine from lr to lr * min_lr_ratio over `steps` (no warm-up: the head starts trained)."""

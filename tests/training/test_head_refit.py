@@ -139,8 +139,10 @@ def test_a_binned_refit_classifies_its_dims_and_loads_as_such(checkpoint: Path, 
     obs = {"agentview": np.zeros((32, 32, 3), np.uint8), "wrist": np.zeros((32, 32, 3), np.uint8),
            "state": np.zeros(8, np.float32), "task": "pick up the red block"}
     policy.predict_action_chunk(obs)
-    with pytest.raises(ValueError, match="binned_dims"):
-        HeadRefitConfig(binned_dims="z")
+    for bad in ("z", "7", "-1"):  # not a dimension, or out of [0, ACTION_DIM)
+        with pytest.raises(ValueError, match="binned_dims"):
+            HeadRefitConfig(binned_dims=bad)
+    assert HeadRefitConfig(binned_dims=" ").binned() is None and HeadRefitConfig(binned_dims="6,2,2").binned() == (2, 6)
 
 
 def test_extra_datasets_join_the_training_split_and_leave_the_held_out_one(checkpoint: Path, refit: tuple[Path, dict],
