@@ -37,7 +37,7 @@ vars:
   steps_short: 3000              # section 13: the shorter main run that leaves room for its refit in about 100 min
   steps_budget: 6000             # section 19: small_dart_xyz_short's run for twice its steps, alone on two threads
   steps_budget_long: 8000        # section 20: the same for 8000 steps, with its refit inside the 2 hours
-  steps_budget_16k: 16000        # section 21: the same for 16,000 steps, the most that leaves the refit inside the 2 hours
+  steps_budget_16k: 16000        # section 21: the same for 16,000 steps; with its refit 120.0 min (the machine slowed mid-run)
   refit_short_steps: 1000        # section 13: that run's refit
   head_lr_scale: 3.0             # section 13: the continuous head's rate as a multiple of train.lr
   refit_steps: 2000              # the head lever: steps of the continuous head's refit on its frozen backbone
@@ -323,6 +323,7 @@ stages:
   # the same refit, each alone on both cores:
   #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_budget_16k,refit_small_dart_xyz_budget_16k
   #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_16k_refit_continuous,eval_small_dart_xyz_budget_16k_discrete
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_16k_continuous      (its joint head, before the refit)
   - name: "refit_{run}"
     foreach: [{run: [small_dart_xyz_budget, small_dart_xyz_budget_long, small_dart_xyz_budget_16k]}]
     run: [rynn-refit-head, "{out}/{run}/checkpoints/last", --out, "{out}/{run}_refit", --steps, "{refit_steps}"]

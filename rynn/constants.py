@@ -26,23 +26,6 @@ ACTION_DIM = 7  # delta position (3), delta axis-angle (3), gripper (1)
 GRIPPER = ACTION_DIM - 1  # the gripper's index in an action
 GRIPPER_OPEN, GRIPPER_CLOSED = -1.0, 1.0  # its two commands (values in between close the fingers part way)
 MOTION_DIMS = tuple(range(GRIPPER))  # the action dimensions that move the gripper: translation, rotation
-
-
-def parse_action_dims(dims: Sequence[int] | str | int, what: str) -> tuple[int, ...]:
-    """Action dimensions as a sorted tuple, from a list, an int or a comma-separated string ("2, 6"), each in
-    [0, ACTION_DIM); `what` names the option in the error."""
-    if isinstance(dims, str):
-        items = [d.strip() for d in dims.split(",") if d.strip()]
-    else:
-        items = [dims] if isinstance(dims, int) else list(dims)
-    try:
-        out = tuple(sorted({int(d) for d in items}))
-    except (TypeError, ValueError):
-        raise ValueError(f"{what} must be action dimensions (ints), got {dims!r}") from None
-    if not out or out[0] < 0 or out[-1] >= ACTION_DIM:
-        raise ValueError(f"{what} must name action dimensions in [0, {ACTION_DIM}), got {dims!r}")
-    return out
-
 DEFAULT_IMAGE_SIZE = 128  # render size (px) of the suite's views when nothing says otherwise
 EVAL_SEED = 7  # rynn-eval's default run seed (EvalConfig.seed), from which every episode's seed derives
 
@@ -68,3 +51,19 @@ SEG_ACTION = 3
 
 # Label value ignored by the cross-entropy loss.
 IGNORE_INDEX = -100
+
+
+def parse_action_dims(dims: Sequence[int] | str | int, what: str) -> tuple[int, ...]:
+    """Action dimensions as a sorted tuple, from a list, an int or a comma-separated string ("2, 6"), each in
+    [0, ACTION_DIM); `what` names the option in the error."""
+    if isinstance(dims, str):
+        items = [d.strip() for d in dims.split(",") if d.strip()]
+    else:
+        items = [dims] if isinstance(dims, int) else list(dims)
+    try:
+        out = tuple(sorted({int(d) for d in items}))
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be action dimensions (ints), got {dims!r}") from None
+    if not out or out[0] < 0 or out[-1] >= ACTION_DIM:
+        raise ValueError(f"{what} must name action dimensions in [0, {ACTION_DIM}), got {dims!r}")
+    return out

@@ -228,8 +228,8 @@ def test_ladder_rungs_differ_in_their_lever():
         "runs/ladder/small_dart_xyz_budget_long_refit", "runs/ladder/small_dart_xyz_budget_refit"]
     assert sorted(set(runs["small_dart_xyz_budget_16k"]) ^ set(runs["small_dart_xyz_budget_long"])) == [  # and more
         "name=small_dart_xyz_budget_16k", "name=small_dart_xyz_budget_long", "train.steps=16000", "train.steps=8000"]
-    refit_12k = [p.fill(a) for a in stage["refit_small_dart_xyz_budget_16k"].run]  # the same plain refit of it
-    assert sorted(set(refit_12k) ^ set(long_refit)) == [
+    refit_16k = [p.fill(a) for a in stage["refit_small_dart_xyz_budget_16k"].run]  # the same plain refit of it
+    assert sorted(set(refit_16k) ^ set(long_refit)) == [
         "runs/ladder/small_dart_xyz_budget_16k/checkpoints/last", "runs/ladder/small_dart_xyz_budget_16k_refit",
         "runs/ladder/small_dart_xyz_budget_long/checkpoints/last", "runs/ladder/small_dart_xyz_budget_long_refit"]
     long_binz = [p.fill(a) for a in stage["refit_small_dart_xyz_budget_long_binz"].run]  # the same refit of it
