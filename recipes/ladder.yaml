@@ -76,6 +76,11 @@ stages:
           --out, "{out}/data/{suite}_dart_xyz"]
     resume: [--resume]
     outputs: ["{out}/data/{suite}_dart_xyz"]
+  # its code cache, which every *_dart_xyz rung reads (sections 11-21 built it with this command by hand)
+  - name: pretokenize_dart_xyz
+    run: [rynn-pretokenize, --dataset, "{out}/data/{suite}_dart_xyz", --tokenizers, "{out}/tokenizers",
+          --out, "{out}/cache/{suite}_dart_xyz", --overwrite]
+    outputs: ["{out}/cache/{suite}_dart_xyz"]
   - name: train_v1
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=v1,
           "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
@@ -324,6 +329,23 @@ stages:
   #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_budget_16k,refit_small_dart_xyz_budget_16k
   #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_16k_refit_continuous,eval_small_dart_xyz_budget_16k_discrete
   #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_16k_continuous      (its joint head, before the refit)
+  # Section 22, one model per suite: the same chain with the suite as a variable and a folder of its own (object
+  # here; goal and long the same way). The data stages run side by side as in section 19:
+  #   rynn-pipeline recipes/ladder.yaml --only record out=runs/ladder_object vars.suite=object
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only tokenizers out=runs/ladder_object vars.suite=object &
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only record_dart_xyz out=runs/ladder_object \
+  #       vars.suite=object vars.workers=1 &
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only pretokenize out=runs/ladder_object vars.suite=object &
+  #   OMP_NUM_THREADS=1 rynn-pipeline recipes/ladder.yaml --only pretokenize_dart_xyz out=runs/ladder_object \
+  #       vars.suite=object &
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_budget_16k \
+  #       out=runs/ladder_object vars.suite=object
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_16k_continuous,eval_small_dart_xyz_budget_16k_discrete \
+  #       out=runs/ladder_object vars.suite=object
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only refit_small_dart_xyz_budget_16k \
+  #       out=runs/ladder_object vars.suite=object
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_16k_refit_continuous,eval_expert \
+  #       out=runs/ladder_object vars.suite=object
   - name: "refit_{run}"
     foreach: [{run: [small_dart_xyz_budget, small_dart_xyz_budget_long, small_dart_xyz_budget_16k]}]
     run: [rynn-refit-head, "{out}/{run}/checkpoints/last", --out, "{out}/{run}_refit", --steps, "{refit_steps}"]

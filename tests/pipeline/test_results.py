@@ -245,6 +245,28 @@ def test_ladder_rungs_differ_in_their_lever():
     assert p.stages[-1].builtin == "results"
 
 
+def test_the_ladder_runs_another_suite_in_a_folder_of_its_own():
+    """Section 22: with `out=runs/ladder_object vars.suite=object` the 16k rung trains on the object suite's own
+    demos, tokenizers and code caches, each written by a stage of the same recipe, and is evaluated on that suite."""
+    p = load_pipeline("recipes/ladder.yaml", ["out=runs/ladder_object", "vars.suite=object"])
+    argv = {s.name: [p.fill(a) for a in s.run] for s in p.stages if s.run}
+    written = {a[a.index("--out") + 1] for a in argv.values() if "--out" in a}
+
+    def value(stage, key):
+        return next(a.split("=", 1)[1] for a in argv[stage] if a.startswith(key + "="))
+
+    datasets = value("train_small_dart_xyz_budget_16k", "data.datasets").strip("[]").split(",")
+    assert datasets == ["runs/ladder_object/data/object", "runs/ladder_object/data/object_dart_xyz"]
+    cache = value("train_small_dart_xyz_budget_16k", "data.cache_dir")
+    for d in datasets:  # recorded, and its codes cached where the training looks (cache_dir/<dataset folder name>)
+        assert d in written and f"{cache}/{Path(d).name}" in written, d
+    assert value("train_small_dart_xyz_budget_16k", "data.tokenizers") in written
+    for stage in ("eval_small_dart_xyz_budget_16k_continuous", "eval_small_dart_xyz_budget_16k_refit_continuous",
+                  "eval_expert"):
+        assert argv[stage][argv[stage].index("--suite") + 1] == "object", stage
+        assert argv[stage][argv[stage].index("--out") + 1].startswith("runs/ladder_object/eval/"), stage
+
+
 @pytest.mark.parametrize("recipe", ["recipes/results.yaml", "recipes/results-suites.yaml", "recipes/ladder.yaml"])
 def test_every_evaluation_uses_a_trained_run_and_writes_under_its_own_name(recipe):
     p = load_pipeline(recipe)
