@@ -76,11 +76,6 @@ stages:
           --out, "{out}/data/{suite}_dart_xyz"]
     resume: [--resume]
     outputs: ["{out}/data/{suite}_dart_xyz"]
-  # its code cache, which every *_dart_xyz rung reads (sections 11-21 built it with this command by hand)
-  - name: pretokenize_dart_xyz
-    run: [rynn-pretokenize, --dataset, "{out}/data/{suite}_dart_xyz", --tokenizers, "{out}/tokenizers",
-          --out, "{out}/cache/{suite}_dart_xyz", --overwrite]
-    outputs: ["{out}/cache/{suite}_dart_xyz"]
   - name: train_v1
     run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}", name=v1,
           "out_dir={out}", "data.datasets=[{out}/data/{suite}]", "data.tokenizers={out}/tokenizers",
@@ -521,6 +516,14 @@ stages:
           --seed, "{eval_seed}", --workers, "{workers}", --out,
           "{out}/eval/small_dart_xyz_short_dagger_state_first40_continuous"]
     outputs: ["{out}/eval/small_dart_xyz_short_dagger_state_first40_continuous/results.json"]
+  # The DART-xyz demos' code cache, which every *_dart_xyz rung reads (sections 11-21 built it with this command by
+  # hand; a training builds a missing cache itself, this stage lets it run beside `pretokenize`). It stands last,
+  # not beside `record_dart_xyz`: a stage's fingerprint chains through every command above it, so a stage inserted
+  # higher up would make every finished stage below it run again.
+  - name: pretokenize_dart_xyz
+    run: [rynn-pretokenize, --dataset, "{out}/data/{suite}_dart_xyz", --tokenizers, "{out}/tokenizers",
+          --out, "{out}/cache/{suite}_dart_xyz", --overwrite]
+    outputs: ["{out}/cache/{suite}_dart_xyz"]
   - name: results
     builtin: results
     args:
