@@ -526,13 +526,13 @@ stages:
     outputs: ["{out}/cache/{suite}_dart_xyz"]
   # Section 23, the goal suite: which action dimensions its 16k refit head loses, each set taken from the discrete
   # head of the same backbone (`--mode hybrid`): the gripper alone (dim 6), section 20's z and gripper (2, 6), and
-  # the rotation with the gripper (3-6). Also last, for the same reason as above:
+  # the rotation with the gripper (3-6), and the wrist's yaw alone (5). Also last, for the same reason as above:
   #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_16k_refit_hybrid_grip,\
-  #       eval_small_dart_xyz_budget_16k_refit_hybrid,eval_small_dart_xyz_budget_16k_refit_hybrid_rotgrip \
-  #       out=runs/ladder_goal vars.suite=goal
+  #       eval_small_dart_xyz_budget_16k_refit_hybrid,eval_small_dart_xyz_budget_16k_refit_hybrid_rotgrip,\
+  #       eval_small_dart_xyz_budget_16k_refit_hybrid_yaw out=runs/ladder_goal vars.suite=goal
   - name: "eval_small_dart_xyz_budget_16k_refit_{hybrid}"
     foreach: [{hybrid: [hybrid_grip], dims: ["[6]"]}, {hybrid: [hybrid], dims: ["[2,6]"]},
-              {hybrid: [hybrid_rotgrip], dims: ["[3,4,5,6]"]}]
+              {hybrid: [hybrid_rotgrip], dims: ["[3,4,5,6]"]}, {hybrid: [hybrid_yaw], dims: ["[5]"]}]
     run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_16k_refit", --mode, hybrid, --policy-option,
           "discrete_dims={dims}", --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}",
           --first-init-state, "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}",
