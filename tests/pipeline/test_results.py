@@ -242,6 +242,11 @@ def test_ladder_rungs_differ_in_their_lever():
         "--policy-option", "continuous", "discrete_dims=[2,6]", "hybrid",
         "runs/ladder/eval/small_dart_xyz_budget_refit_continuous",
         "runs/ladder/eval/small_dart_xyz_budget_refit_hybrid"]
+    yaw = [p.fill(a) for a in stage["eval_small_dart_xyz_budget_16k_refit_hybrid_yaw"].run]  # section 23: the 16k
+    assert sorted(set(yaw) ^ set(hybrid)) == [  # refit head, the yaw alone from its discrete head
+        "discrete_dims=[2,6]", "discrete_dims=[5]", "runs/ladder/eval/small_dart_xyz_budget_16k_refit_hybrid_yaw",
+        "runs/ladder/eval/small_dart_xyz_budget_refit_hybrid", "runs/ladder/small_dart_xyz_budget_16k_refit",
+        "runs/ladder/small_dart_xyz_budget_refit"]
     assert p.stages[-1].builtin == "results"
 
 
