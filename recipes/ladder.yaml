@@ -47,6 +47,8 @@ vars:
   dart_sigma: 0.2                # DART: noise on the executed motion of the recorded demos (labels stay clean)
   first_heldout: 40
   heldout_episodes: 10
+  first_select: 0                # section 25: the head per task is picked on training init states 0-9, apart
+  select_episodes: 10            #   from the held-out 40-49
   eval_seed: 7
 stages:
   - name: record
@@ -538,6 +540,29 @@ stages:
           --first-init-state, "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}",
           --out, "{out}/eval/small_dart_xyz_budget_16k_refit_{hybrid}"]
     outputs: ["{out}/eval/small_dart_xyz_budget_16k_refit_{hybrid}/results.json"]
+  # Section 25, a head per task: both heads of the 16k refit run on training init states {first_select}.. (under
+  # {out}/select, apart from the held-out table), rynn-pick-heads keeps each task's better head, and the pick is
+  # evaluated on the held-out init states. Last, for the same reason as above:
+  #   rynn-pipeline recipes/ladder.yaml --only select_small_dart_xyz_budget_16k_refit_continuous,\
+  #       select_small_dart_xyz_budget_16k_refit_discrete,pick_heads_small_dart_xyz_budget_16k_refit,\
+  #       eval_small_dart_xyz_budget_16k_refit_picked out=runs/ladder_goal vars.suite=goal
+  - name: "select_small_dart_xyz_budget_16k_refit_{mode}"
+    foreach: [{mode: [continuous, discrete]}]
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_16k_refit", --mode, "{mode}", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{select_episodes}", --first-init-state, "{first_select}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/select/small_dart_xyz_budget_16k_refit_{mode}"]
+    outputs: ["{out}/select/small_dart_xyz_budget_16k_refit_{mode}/results.json"]
+  - name: pick_heads_small_dart_xyz_budget_16k_refit
+    run: [rynn-pick-heads, "{out}/select/small_dart_xyz_budget_16k_refit_continuous",
+          "{out}/select/small_dart_xyz_budget_16k_refit_discrete", --out,
+          "{out}/select/small_dart_xyz_budget_16k_refit_picked.json"]
+    outputs: ["{out}/select/small_dart_xyz_budget_16k_refit_picked.json"]
+  - name: eval_small_dart_xyz_budget_16k_refit_picked
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_16k_refit", --mode, continuous, --policy-option,
+          "task_modes={out}/select/small_dart_xyz_budget_16k_refit_picked.json", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_budget_16k_refit_picked"]
+    outputs: ["{out}/eval/small_dart_xyz_budget_16k_refit_picked/results.json"]
   - name: results
     builtin: results
     args:

@@ -3,7 +3,7 @@
 The policy keeps the last M frames of every view (VQ-encoded with the checkpoint's own tokenizer, each frame once),
 builds the VLA prompt with the checkpoint's own SampleBuilder layout, predicts a K-step chunk with the continuous
 head (one forward pass), the discrete head (KV cache, all K steps in parallel: A passes) or both (`hybrid`: some
-dimensions from each), un-normalises it with the checkpoint's own statistics and serves it from an action queue:
+dimensions from each), per instruction if `task_modes` says so, un-normalises it with the checkpoint's own statistics and serves it from an action queue:
 the whole chunk open loop, or the first `n_action_steps` actions before re-planning. Observations may carry a
 leading batch dimension (several envs).
 """
@@ -11,7 +11,8 @@ leading batch dimension (several envs).
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable, Sequence
+import json
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -40,6 +41,9 @@ class PolicyConfig:
         on the same prompt: the dimensions in `discrete_dims` from the discrete head, the rest from the continuous).
     discrete_dims: of `hybrid`, the action dimensions taken from the discrete head (a list or "2,6"); default z
         and the gripper, which a regression head follows less closely (docs/RESULTS.md section 19).
+    task_modes: a mode per instruction ({instruction: mode}, or the path of a JSON file holding one, as
+        `rynn-pick-heads` writes); an instruction it does not list uses `mode`. The heads of one backbone solve
+        different tasks (docs/RESULTS.md section 23), so a choice made on other episodes can take each task's best.
     n_action_steps: actions executed from each chunk before re-planning; None executes the whole chunk open loop.
     decoding: discrete decoding, `parallel` (A passes per chunk, KV cache), `sequential` (K * A one-token passes with
         the KV cache) or `uncached` (K * A full-sequence forwards, the reference); the last two are for comparison.
@@ -52,6 +56,7 @@ class PolicyConfig:
 
     mode: str = "continuous"
     discrete_dims: tuple[int, ...] | str = HYBRID_DISCRETE_DIMS
+    task_modes: Mapping[str, str] | str | Path | None = None
     n_action_steps: int | None = None
     decoding: str = "auto"
     temperature: float = 0.0
@@ -62,6 +67,7 @@ class PolicyConfig:
         if self.mode not in MODES:
             raise ValueError(f"policy mode must be one of {MODES}, got {self.mode!r}")
         self.discrete_dims = parse_action_dims(self.discrete_dims, "discrete_dims")
+        self.task_modes = read_task_modes(self.task_modes)
         if self.decoding not in DECODINGS:
             raise ValueError(f"policy decoding must be one of {DECODINGS}, got {self.decoding!r}")
         if self.n_action_steps is not None and self.n_action_steps < 1:
@@ -70,6 +76,39 @@ class PolicyConfig:
             raise ValueError(f"temperature must be >= 0, got {self.temperature}")
         if self.top_k is not None and self.top_k < 1:
             raise ValueError(f"top_k must be >= 1 or None, got {self.top_k}")
+
+    @property
+    def modes(self) -> set[str]:
+        """Every mode this policy may act in."""
+        return {self.mode, *(self.task_modes or {}).values()}
+
+    def mode_of(self, instruction: str) -> str:
+        """The mode an instruction is acted on in."""
+        return (self.task_modes or {}).get(instruction, self.mode)
+
+
+TASK_MODES_KEY = "task_modes"  # a file's {instruction: mode} sits under this key (rynn.eval.pick_heads writes more)
+
+
+def read_task_modes(value: Mapping[str, str] | str | Path | None) -> dict[str, str] | None:
+    """{instruction: mode} from a mapping or a JSON file (the mapping itself, or one under "task_modes")."""
+    if value is None:
+        return None
+    if isinstance(value, (str, Path)):
+        path = Path(value)
+        try:
+            value = json.loads(path.read_text())
+        except (OSError, ValueError) as err:
+            raise ValueError(f"task_modes: cannot read {str(path)!r} as a JSON file of {{instruction: mode}}: "
+                             f"{err}") from None
+        if isinstance(value, dict) and TASK_MODES_KEY in value:
+            value = value[TASK_MODES_KEY]
+    if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
+        raise ValueError(f"task_modes must map instructions (str) to modes, got {value!r}")
+    bad = {k: v for k, v in value.items() if v not in MODES}
+    if bad:
+        raise ValueError(f"task_modes: every mode must be one of {MODES}, got {bad}")
+    return dict(value)
 
 
 class FrameHistory:
@@ -112,9 +151,9 @@ class RynnPolicy:
         self.tok = tokenizers
         self.tok.vq.to(self.device).eval()
         self.config = config or PolicyConfig()
-        if self.config.mode != "discrete" and model.action_head is None:
-            raise ValueError(f"mode {self.config.mode!r} needs a checkpoint with a continuous head "
-                             "(config.head.enabled)")
+        if self.config.modes != {"discrete"} and model.action_head is None:
+            raise ValueError(f"mode {sorted(self.config.modes - {'discrete'})[0]!r} needs a checkpoint with a "
+                             "continuous head (config.head.enabled)")
         self.builder = SampleBuilder(tokenizers, sample_config)
         if (self.config.n_action_steps or 0) > sample_config.chunk:
             raise ValueError(f"n_action_steps ({self.config.n_action_steps}) exceeds the chunk size K "
@@ -198,18 +237,33 @@ class RynnPolicy:
         """Raw actions (B, K, A) for the current history."""
         prompts, template = dec.vla_batch(self._prompts(obs), self.tok.vocab.special("pad"), self.device)
         self.num_chunks_predicted += 1
-        if self.config.mode == "discrete":
-            return self._finish(self._discrete_chunk(prompts, template))
+        modes = [self.config.mode_of(t) for t in obs.tasks]
+        if len(set(modes)) == 1:
+            return self._finish(self._chunk(prompts, template, modes[0]))
+        actions, passes = None, 0  # environments with different modes: each mode's chunk for its own rows
+        for mode in sorted(set(modes)):
+            chunk = self._chunk(prompts, template, mode)
+            actions = chunk if actions is None else actions
+            rows = [b for b, m in enumerate(modes) if m == mode]
+            actions[rows] = chunk[rows]
+            passes += self.last_decode_passes
+        self.last_decode_passes = passes
+        return self._finish(actions)
+
+    def _chunk(self, prompts: dec.PromptBatch, template: dec.Template, mode: str) -> np.ndarray:
+        """Raw actions (B, K, A) of one mode for every prompt."""
+        if mode == "discrete":
+            return self._discrete_chunk(prompts, template)
         hidden = self.model.hidden_states(prompts.ids, prompts.seg)  # (B, P, D)
         norm = self.model.continuous_actions(hidden, prompts.seg).float().clamp(-1, 1)  # (B, K, A)
         actions = self.tok.state_action.unnormalize("action", norm.cpu().numpy())
-        if self.config.mode == "continuous":
+        if mode == "continuous":
             self.last_decode_passes = 1
-            return self._finish(actions)
+            return actions
         dims = list(self.config.discrete_dims)
         actions[..., dims] = self._discrete_chunk(prompts, template)[..., dims]
         self.last_decode_passes += 1  # the discrete decoding's passes and the continuous head's one
-        return self._finish(actions)
+        return actions
 
     def _discrete_chunk(self, prompts: dec.PromptBatch, template: dec.Template) -> np.ndarray:
         """Raw actions (B, K, A) decoded by the discrete head."""

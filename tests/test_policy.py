@@ -78,6 +78,24 @@ def test_hybrid_takes_its_discrete_dims_from_the_discrete_head_and_the_rest_from
     assert hybrid.last_decode_passes == 7 + 1  # the parallel decoding's A passes and the continuous head's one
 
 
+def test_task_modes_act_on_each_instruction_in_its_own_mode(checkpoint):
+    """A batch of two instructions, one routed to the discrete head: each row equals its own mode's chunk."""
+    obs, _ = batch_obs(2)
+    chunks = {mode: RynnPolicy.from_pretrained(checkpoint, mode=mode, device="cpu").predict_action_chunk(obs)
+              for mode in ("continuous", "discrete")}
+    routed = RynnPolicy.from_pretrained(checkpoint, mode="continuous", device="cpu",
+                                        task_modes={obs[TASK][1]: "discrete"})
+    chunk = routed.predict_action_chunk(obs)
+    np.testing.assert_allclose(chunk[0], chunks["continuous"][0], atol=1e-6)
+    np.testing.assert_allclose(chunk[1], chunks["discrete"][1], atol=1e-6)
+    assert not np.allclose(chunks["discrete"][1], chunks["continuous"][1])  # the heads differ: the route shows
+    assert routed.last_decode_passes == 1 + 7  # both heads ran for the mixed batch
+    every = RynnPolicy.from_pretrained(checkpoint, mode="discrete", device="cpu",
+                                       task_modes={t: "continuous" for t in obs[TASK]})
+    np.testing.assert_allclose(every.predict_action_chunk(obs), chunks["continuous"], atol=1e-6)
+    assert every.last_decode_passes == 1  # one mode for the whole batch: one head ran
+
+
 def test_history_changes_the_prediction(checkpoint):
     """M = 2 frames: the second call sees (frame 0, frame 1), not (frame 1, frame 1)."""
     policy = RynnPolicy.from_pretrained(checkpoint, device="cpu")

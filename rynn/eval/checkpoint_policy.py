@@ -3,8 +3,8 @@
 The loader accepts a RynnModel folder (config.json + model.safetensors, e.g. `runs/tiny/checkpoints/last`) or a run
 folder (its latest checkpoint) and returns a picklable factory. Each worker process loads the model once and
 shares it between the policies it builds (one per task). Options: every PolicyConfig field (mode, discrete_dims,
-n_action_steps, decoding, temperature, top_k, binarize_gripper), device, and threads (torch intra-op threads;
-default 1 inside a worker process).
+task_modes, n_action_steps, decoding, temperature, top_k, binarize_gripper), device, and threads (torch intra-op
+threads; default 1 inside a worker process).
 """
 
 from __future__ import annotations
@@ -109,8 +109,9 @@ def checkpoint_loader(path: Path, options: Mapping[str, Any]) -> CheckpointPolic
     config = PolicyConfig(**{k: v for k, v in opts if k not in ("device", "threads")})
     model_config, _, tokenizers = check_model_folder(path)
     _require_tokenizers(path, tokenizers)
-    if config.mode != "discrete" and not model_config.head.enabled:
-        raise ValueError(f"{path} has no continuous action head (needed by --mode {config.mode}): use --mode discrete")
+    if config.modes != {"discrete"} and not model_config.head.enabled:
+        needs = sorted(config.modes - {"discrete"})[0]
+        raise ValueError(f"{path} has no continuous action head (needed by mode {needs}): use --mode discrete")
     from rynn.loading import layout_of
 
     layout = layout_of(path, model_config, tokenizers.vq.config.image_size)  # refuses a folder without one

@@ -250,6 +250,30 @@ def test_ladder_rungs_differ_in_their_lever():
     assert p.stages[-1].builtin == "results"
 
 
+def test_the_head_per_task_is_picked_apart_from_the_held_out_episodes():
+    """Section 25: both heads of the 16k refit run on init states the held-out evaluation does not use, the pick
+    reads those two runs, and the held-out evaluation acts with the file the pick writes."""
+    p = load_pipeline("recipes/ladder.yaml")
+    argv = {s.name: [p.fill(a) for a in s.run] for s in p.stages if s.run}
+
+    def arg(stage, flag):
+        return argv[stage][argv[stage].index(flag) + 1]
+
+    select = [f"select_small_dart_xyz_budget_16k_refit_{m}" for m in ("continuous", "discrete")]
+    picked = "eval_small_dart_xyz_budget_16k_refit_picked"
+    for stage, mode in zip(select, ("continuous", "discrete")):
+        assert arg(stage, "--mode") == mode and arg(stage, "--policy") == arg(picked, "--policy")
+        first, n = int(arg(stage, "--first-init-state")), int(arg(stage, "--episodes"))
+        held = int(arg(picked, "--first-init-state"))
+        assert first + n <= held, stage  # no selection episode is a held-out one
+        assert not arg(stage, "--out").startswith("runs/ladder/eval/")  # kept out of the held-out results table
+    pick = argv["pick_heads_small_dart_xyz_budget_16k_refit"]
+    assert pick[0] == "rynn-pick-heads" and pick[1:3] == [arg(s, "--out") for s in select]
+    assert arg(picked, "--policy-option") == f"task_modes={arg('pick_heads_small_dart_xyz_budget_16k_refit', '--out')}"
+    assert arg(picked, "--policy") == "runs/ladder/small_dart_xyz_budget_16k_refit"
+    assert p.stages[-1].builtin == "results"
+
+
 def test_the_ladder_runs_another_suite_in_a_folder_of_its_own():
     """Section 22: with `out=runs/ladder_object vars.suite=object` the 16k rung trains on the object suite's own
     demos, tokenizers and code caches, each written by a stage of the same recipe, and is evaluated on that suite."""
