@@ -62,6 +62,8 @@ def test_continuous_mode_needs_a_continuous_head(tmp_path):
     with pytest.raises(ValueError, match="no continuous action head"):
         checkpoint_loader(tmp_path / "ckpt", {"mode": "continuous"})
     assert checkpoint_loader(tmp_path / "ckpt", {"mode": "discrete"}) is not None
+    with pytest.raises(ValueError, match="needed by mode continuous"):  # one task routed to the missing head
+        checkpoint_loader(tmp_path / "ckpt", {"mode": "discrete", "task_modes": {"open it": "continuous"}})
 
 
 @pytest.mark.slow
