@@ -3,15 +3,15 @@
 The policy keeps the last M frames of every view (VQ-encoded with the checkpoint's own tokenizer, each frame once),
 builds the VLA prompt with the checkpoint's own SampleBuilder layout, predicts a K-step chunk with the continuous
 head (one forward pass), the discrete head (KV cache, all K steps in parallel: A passes) or both (`hybrid`: some
-dimensions from each), per instruction if `task_modes` says so, un-normalises it with the checkpoint's own statistics and serves it from an action queue:
-the whole chunk open loop, or the first `n_action_steps` actions before re-planning. Observations may carry a
-leading batch dimension (several envs).
+dimensions from each), in a mode per instruction where `task_modes` gives one. It un-normalises the chunk with the
+checkpoint's own statistics and serves it from an action queue: the whole chunk open loop, or the first
+`n_action_steps` actions before re-planning. Observations may carry a leading batch dimension (several envs).
 """
 
 from __future__ import annotations
 
-from collections import deque
 import json
+from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
