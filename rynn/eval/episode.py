@@ -26,6 +26,7 @@ from rynn.sim.rollout import (  # noqa: F401 - the failure reasons and seeds, re
     FAIL_TIMEOUT,
     FAIL_UNSTABLE,
     SEED_MASK,
+    GOAL_INFO,
     episode_seed,
     exception_reason,
     physics_warnings,
@@ -59,6 +60,11 @@ class EpisodeResult:
     failure: str | None
     digest: str  # sha256 prefix of every action taken and the final state: equal digests = identical rollouts
     wall_time_s: float
+    # how far it got: the goal's predicates (the env's reset info), the first step after which each held (None:
+    # never) and whether each held at the end; empty for an env that does not report them
+    goal: tuple[str, ...] = ()
+    goal_first_step: tuple[int | None, ...] = ()
+    goal_final: tuple[bool, ...] = ()
     # float32 arrays, not lists of Python floats: the parent keeps every episode's timings for the report, and
     # a float object per call grew it by 11 KB an episode (the 2000-episode soak, docs/EVAL.md)
     action_latencies_s: np.ndarray = field(default_factory=lambda: np.zeros(0, LATENCY_DTYPE), repr=False)
@@ -70,7 +76,7 @@ class EpisodeResult:
         """The results.json record of this episode (timings summarised, not listed)."""
         return EpisodeRecord(self.suite, self.task, self.init_state, self.seed, self.success, self.steps,
                              self.failure, self.digest, float(np.sum(self.action_latencies_s, dtype=np.float64)),
-                             self.wall_time_s)
+                             self.wall_time_s, list(self.goal), list(self.goal_first_step), list(self.goal_final))
 
 
 def seed_everything(seed: int, policy: Policy) -> None:
@@ -152,9 +158,11 @@ def run_episode(env: gym.Env, policy: Policy, spec: EpisodeSpec, seed: int) -> E
     start = time.perf_counter()
     ep_seed = episode_seed(seed, spec.suite, spec.task, spec.init_state)
     rollout = _Rollout(record_video=spec.video_path is not None)
+    goal: tuple[str, ...] = ()
     try:
         seed_everything(ep_seed, policy)
-        obs, _info = env.reset(seed=ep_seed, options={"init_state": spec.init_state})
+        obs, info = env.reset(seed=ep_seed, options={"init_state": spec.init_state})
+        goal = tuple(str(name) for name in info.get(GOAL_INFO, ()))
         policy.reset()
         rollout.loop(env, policy, obs, str(env.unwrapped.instruction))
     except KeyboardInterrupt:
@@ -173,6 +181,9 @@ def run_episode(env: gym.Env, policy: Policy, spec: EpisodeSpec, seed: int) -> E
         failure=rollout.failure,
         digest=rollout.hasher.hexdigest()[:16],
         wall_time_s=time.perf_counter() - start,
+        goal=goal,
+        goal_first_step=tuple(rollout.outcome.goal_first_step),
+        goal_final=tuple(rollout.outcome.goal_final),
         action_latencies_s=np.asarray(rollout.action_latencies, LATENCY_DTYPE),
         chunk_latencies_s=np.asarray(rollout.chunk_latencies, LATENCY_DTYPE),
         latency_parts_s=latency_parts(policy),

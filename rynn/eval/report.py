@@ -34,7 +34,23 @@ def _task_summary(results: Sequence[EpisodeResult], name: str) -> dict[str, Any]
         "ci95": [low, high],
         "mean_steps": float(np.mean([r.steps for r in results])) if n else 0.0,
         "failures": dict(failures.most_common()),
+        "goal_progress": goal_progress(results),
     }
+
+
+def goal_progress(results: Sequence[EpisodeResult]) -> list[dict[str, Any]]:
+    """Per goal predicate of a task's episodes: how many reached it at some step and how many held it at the end
+    (how far a failed multi-step task got); [] when the env did not report its predicates."""
+    recorded = [r for r in results if r.goal]
+    if not recorded:
+        return []
+    names = recorded[0].goal
+    if any(r.goal != names for r in recorded):
+        raise ValueError(f"episodes of one task report different goals: {sorted({r.goal for r in recorded})}")
+    return [{"predicate": name,
+             "reached": sum(r.goal_first_step[i] is not None for r in recorded),
+             "held_at_end": sum(bool(r.goal_final[i]) for r in recorded),
+             "episodes": len(recorded)} for i, name in enumerate(names)]
 
 
 def latency_report(results: Sequence[EpisodeResult]) -> dict[str, Any]:
@@ -122,6 +138,12 @@ def markdown_table(summary: Mapping[str, Any]) -> str:
     if failing:
         lines += ["", "| suite | task | failures |", "| --- | ---: | --- |"]
         lines += [f"| {s} | {t} | " + "; ".join(f"{n}x {why}" for why, n in f.items()) + " |" for s, t, f in failing]
+    progress = [(suite, task, p) for suite, entry in summary["suites"].items()
+                for task, t in entry["tasks"].items() if len(t.get("goal_progress", [])) > 1 for p in t["goal_progress"]]
+    if progress:  # multi-step goals only: for one predicate, reaching it is the success
+        lines += ["", "| suite | task | goal predicate | reached | held at the end |", "| --- | ---: | --- | ---: | ---: |"]
+        lines += [f"| {s} | {t} | {p['predicate']} | {p['reached']}/{p['episodes']} | {p['held_at_end']}/{p['episodes']} |"
+                  for s, t, p in progress]
     if "robustness" in summary:
         lines += ["", robustness_table(summary["robustness"]).rstrip("\n")]
     return "\n".join(lines) + "\n"

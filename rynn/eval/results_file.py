@@ -42,6 +42,9 @@ def read_json(folder: str | Path, name: str, writer: str, error: type[ValueError
         raise error(f"{path} is not JSON: {exc}") from exc
 
 
+GOAL_FIELDS = ("goal", "goal_first_step", "goal_final")  # EpisodeRecord's per-predicate record, one entry each
+
+
 @dataclass(frozen=True)
 class EpisodeRecord:
     """One evaluated episode as results.json stores it."""
@@ -56,6 +59,12 @@ class EpisodeRecord:
     digest: str  # sha256 prefix of every action taken and the final state: equal digests = identical rollouts
     policy_time_s: float
     wall_time_s: float
+    # how far it got (rynn.sim.rollout.StepOutcome): the goal's predicates, the first step after which each held
+    # (None: never) and whether each held at the end. Empty where the env does not report them, and in files
+    # written before they were recorded (such files still load).
+    goal: list[str] = field(default_factory=list)
+    goal_first_step: list[int | None] = field(default_factory=list)
+    goal_final: list[bool] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -64,14 +73,18 @@ class EpisodeRecord:
     def from_dict(cls, data: Any, where: str) -> EpisodeRecord:
         if not isinstance(data, dict):
             raise ResultsFileError(f"{where}: expected an episode object, got {data!r}")
-        names = [f.name for f in dataclasses.fields(cls)]
-        missing = [n for n in names if n not in data]
+        fields = dataclasses.fields(cls)
+        required = [f.name for f in fields if f.default_factory is dataclasses.MISSING]
+        missing = [n for n in required if n not in data]
         if missing:
             raise ResultsFileError(f"{where}: episode lacks {missing}")
-        record = cls(**{n: data[n] for n in names})
+        record = cls(**{f.name: data[f.name] for f in fields if f.name in data})
         for name, kind in (("task", int), ("init_state", int), ("steps", int), ("success", bool)):
             if not isinstance(getattr(record, name), kind):
                 raise ResultsFileError(f"{where}: episode {name} must be {kind.__name__}, got {getattr(record, name)!r}")
+        lengths = {name: len(getattr(record, name)) for name in GOAL_FIELDS}
+        if len(set(lengths.values())) > 1:
+            raise ResultsFileError(f"{where}: episode goal fields differ in length, got {lengths}")
         return record
 
 

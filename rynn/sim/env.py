@@ -13,7 +13,8 @@ from rynn.sim.assets import BURNER_OFF, BURNER_ON, OBJECT_KINDS
 from rynn.sim.init_states import NUM_INIT_STATES, init_state
 from rynn.sim.perturb import Perturbation, Perturber
 from rynn.sim.perturb_geometry import DISTRACTOR_KINDS, distractor_body, distractor_xml
-from rynn.sim.predicates import goal_reached, turned_on
+from rynn.sim.predicates import holds, turned_on
+from rynn.sim.rollout import GOAL_HELD_INFO, GOAL_INFO
 from rynn.sim.scene import FINGER_OPEN, FINGER_TIP, MAX_IMAGE_SIZE, N_SUBSTEPS, TABLE_TOP, build_model
 from rynn.sim.spec import load_suite
 from rynn.sim.world import World
@@ -62,7 +63,9 @@ class RynnEnv(gym.Env):
     clipped to [-1, 1] element-wise. The eef target is also clipped to the workspace box.
 
     `info["is_success"]` is reported on every step; `terminated` is True once the goal holds (reward 1.0 on
-    that step, 0.0 otherwise) and `truncated` once the task's max_steps have been taken.
+    that step, 0.0 otherwise) and `truncated` once the task's max_steps have been taken. `info["goal_held"]` says,
+    on every step, which of the goal's predicates hold (a tuple of bools in the order of `info["goal"]`, the
+    predicates' names, which reset reports): how far a failed multi-step episode got.
 
     With `perturbation` (rynn.sim.perturb.Perturbation) every reset applies its factors to the episode, after the
     init state is placed; without one (None) the env is the clean suite. The `distractors` factor compiles extra
@@ -150,7 +153,7 @@ class RynnEnv(gym.Env):
         self.data.qpos[self.world.finger_qpos] = FINGER_OPEN
         mujoco.mj_step(self.model, self.data, nstep=SETTLE_STEPS)
         self._update_burners()
-        return self._obs(), self._info(goal_reached(self.world, self.task_spec.goal))
+        return self._obs(), {**self._info(self._goal_held()), GOAL_INFO: tuple(map(str, self.task_spec.goal))}
 
     def step(self, action: np.ndarray):
         a = self._check_action(action)
@@ -158,9 +161,10 @@ class RynnEnv(gym.Env):
         mujoco.mj_step(self.model, self.data, nstep=N_SUBSTEPS)
         self.steps += 1
         self._update_burners()
-        success = goal_reached(self.world, self.task_spec.goal)
+        held = self._goal_held()
+        success = all(held)
         truncated = self.steps >= self.max_steps and not success
-        return self._obs(), float(success), success, truncated, self._info(success)
+        return self._obs(), float(success), success, truncated, self._info(held)
 
     def render(self) -> np.ndarray | None:
         """The agentview RGB frame (rgb_array), at image_size."""
@@ -240,5 +244,9 @@ class RynnEnv(gym.Env):
             return np.where(is_geom, self._seg_lut[np.clip(geom, 0, None)], 0).astype(np.int32)
         return img
 
-    def _info(self, success: bool) -> dict[str, Any]:
-        return {"is_success": bool(success), "init_state": self.init_index, "task": self.instruction}
+    def _goal_held(self) -> tuple[bool, ...]:
+        return tuple(bool(holds(self.world, p)) for p in self.task_spec.goal)
+
+    def _info(self, held: tuple[bool, ...]) -> dict[str, Any]:
+        return {"is_success": all(held), GOAL_HELD_INFO: held, "init_state": self.init_index,
+                "task": self.instruction}

@@ -3,12 +3,15 @@ episode) runs `run_steps`, and reports how it ended with the FAIL_* reasons belo
 
     outcome = run_steps(env, act, obs)             # act(obs) -> action (7,)
     outcome.steps, outcome.success, outcome.failure, outcome.obs
+    outcome.goal_first_step, outcome.goal_final       # per goal predicate, where the env reports them
 
 Hooks keep the callers' own work out of the loop: `execute(action)` is what the env is given (DART noise on a
 recorded demo; the label stays `action`), and `on_step(obs, action)` sees each observation with the action taken
 from it, before the step (video frames, recorded columns, the action digest). The loop stops at success,
 termination, truncation (or `max_steps` of its own), a non-finite state, or an unstable simulation (MuJoCo resets
-one that blows up, so its warning counters are the only trace).
+one that blows up, so its warning counters are the only trace). Where the env reports which of its goal's
+predicates hold (`info[GOAL_HELD_INFO]`, as RynnEnv does), the outcome keeps the first step after which each held
+and whether it held at the end: how far a failed two-step episode got.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from __future__ import annotations
 import traceback
 import zlib
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
@@ -34,6 +37,8 @@ FAIL_TERMINATED = "terminated without success"
 FAIL_UNSTABLE = "physics: MuJoCo reported an unstable simulation (bad qpos/qvel/qacc) and reset it"
 EXCEPTION_PREFIX = "exception: "
 SEED_MASK = 2**31 - 1
+GOAL_INFO = "goal"  # reset's info: the goal's predicates, named (str of rynn.sim.spec.Predicate), in goal order
+GOAL_HELD_INFO = "goal_held"  # every step's info: which of them hold now, a tuple of bools in that order
 
 EnvFactory = Callable[[str, int], gym.Env]
 
@@ -64,6 +69,19 @@ class StepOutcome:
     success: bool = False
     failure: str | None = None
     obs: dict[str, Any] | None = None
+    goal_first_step: list[int | None] = field(default_factory=list)  # per predicate: first step it held, or None
+    goal_final: list[bool] = field(default_factory=list)  # per predicate: whether it held after the last step
+
+    def track_goal(self, info: dict[str, Any]) -> None:
+        """Update the per-predicate record from a step's info (a no-op for envs that do not report it)."""
+        held = info.get(GOAL_HELD_INFO)
+        if held is None:
+            return
+        if not self.goal_first_step:
+            self.goal_first_step = [None] * len(held)
+        self.goal_first_step = [first if first is not None or not now else self.steps
+                                for first, now in zip(self.goal_first_step, held, strict=True)]
+        self.goal_final = [bool(now) for now in held]
 
     @property
     def ended_by_env(self) -> bool:
@@ -115,6 +133,7 @@ def run_steps(env: gym.Env, act: Callable[[dict[str, Any]], np.ndarray], obs: di
             on_step(obs, action)
         obs, _reward, terminated, truncated, info = env.step(action if execute is None else execute(action))
         out.steps, out.obs = out.steps + 1, obs
+        out.track_goal(info)
         if not np.all(np.isfinite(np.asarray(obs["state"]))):
             out.failure = FAIL_NONFINITE
             return out

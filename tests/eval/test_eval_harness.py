@@ -10,6 +10,7 @@ from rynn.eval.episode import FAIL_NONFINITE, FAIL_TIMEOUT, FAIL_UNSTABLE, Episo
 from rynn.eval.harness import FAIL_WORKER_DIED, run_episodes
 from rynn.eval.policies import BuiltinPolicyFactory
 from rynn.eval.report import latency_report, markdown_table, summarize, write_reports
+from rynn.sim.rollout import GOAL_HELD_INFO, SimEnvFactory, StepOutcome
 
 RANDOM = BuiltinPolicyFactory("random")
 
@@ -127,3 +128,35 @@ def test_mujoco_instability_warning_is_a_failure():
     results = run_episodes(specs(tasks=(5,), n=3), RANDOM, make_fake_env, progress=False)
     # the env (and its warning counters) is shared by the three episodes: only new warnings count
     assert [r.failure for r in results] == [FAIL_UNSTABLE, FAIL_TIMEOUT, FAIL_UNSTABLE] and results[0].steps == 2
+
+
+def test_an_outcome_keeps_each_predicates_first_step_and_its_state_at_the_end():
+    outcome = StepOutcome()
+    outcome.track_goal({})  # an env that does not report its predicates leaves no record
+    assert outcome.goal_first_step == [] and outcome.goal_final == []
+    for step, held in enumerate([(False, False), (True, False), (False, False), (True, True)], start=1):
+        outcome.steps = step
+        outcome.track_goal({GOAL_HELD_INFO: held})
+    assert outcome.goal_first_step == [2, 4] and outcome.goal_final == [True, True]
+    outcome.steps = 5
+    outcome.track_goal({GOAL_HELD_INFO: (False, True)})  # undone: the first step stays, the end says it
+    assert outcome.goal_first_step == [2, 4] and outcome.goal_final == [False, True]
+
+
+def test_a_two_step_task_records_how_far_each_episode_got(tmp_path):
+    """On the suite's env, the expert reaches the long task's predicates in goal order and ends holding both; a
+    policy that does nothing reaches neither. The report counts both, per predicate, in JSON and Markdown."""
+    factory = SimEnvFactory(render=False)
+    spec = [EpisodeSpec("long", 0, 0)]
+    (expert,) = run_episodes(spec, BuiltinPolicyFactory("expert"), factory, progress=False)
+    (noop,) = run_episodes(spec, BuiltinPolicyFactory("noop"), factory, progress=False)
+    assert expert.success and expert.goal == ("Open(cabinet)", "In(red_block, cabinet)")
+    first, then = expert.goal_first_step
+    assert 0 < first < then == expert.steps and expert.goal_final == (True, True)
+    assert noop.goal == expert.goal and noop.goal_first_step == (None, None) and noop.goal_final == (False, False)
+    assert expert.record().goal_first_step == [first, then]
+    summary = summarize([expert, noop])
+    assert summary["suites"]["long"]["tasks"]["0"]["goal_progress"] == [
+        {"predicate": "Open(cabinet)", "reached": 1, "held_at_end": 1, "episodes": 2},
+        {"predicate": "In(red_block, cabinet)", "reached": 1, "held_at_end": 1, "episodes": 2}]
+    assert "| long | 0 | Open(cabinet) | 1/2 | 1/2 |" in markdown_table(summary)

@@ -37,6 +37,24 @@ def test_a_bad_file_is_named_with_its_fault(tmp_path, content, message):
     assert str(tmp_path / "results.json") in str(info.value)
 
 
+def test_a_file_written_before_the_goal_record_loads_and_a_ragged_record_is_refused(tmp_path):
+    results = EvalResults({}, {}, [_episode(goal=["Open(cabinet)", "In(red_block, cabinet)"],
+                                            goal_first_step=[12, None], goal_final=[True, False])])
+    assert EvalResults.load(results.save(tmp_path).parent) == results
+    data = results.to_dict()
+    for name in ("goal", "goal_first_step", "goal_final"):
+        old = json.loads(json.dumps(data))
+        for gone in ("goal", "goal_first_step", "goal_final"):
+            del old["episodes"][0][gone]
+        (tmp_path / "results.json").write_text(json.dumps(old))
+        assert EvalResults.load(tmp_path).episodes[0].goal == []  # an older file: no record, still loads
+        ragged = json.loads(json.dumps(data))
+        ragged["episodes"][0][name] = ragged["episodes"][0][name][:1]
+        (tmp_path / "results.json").write_text(json.dumps(ragged))
+        with pytest.raises(ResultsFileError, match="goal fields differ in length"):
+            EvalResults.load(tmp_path)
+
+
 def test_a_mistyped_field_and_a_missing_file_are_named(tmp_path):
     data = EvalResults({}, {}, [_episode()]).to_dict()
     data["episodes"][0]["task"] = "one"
