@@ -563,6 +563,26 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_budget_16k_refit_picked"]
     outputs: ["{out}/eval/small_dart_xyz_budget_16k_refit_picked/results.json"]
+  # Section 26, the long suite's passes against its recoveries: small_dart_xyz_budget_16k's run on the clean demos
+  # alone (no DART frames, so 16,000 steps see each frame about 2.9x as often), its two heads on the same held-out
+  # episodes. Last, for the same reason as above:
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only train_small_clean_budget_16k out=runs/ladder_long \
+  #       vars.suite=long
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_clean_budget_16k_continuous,eval_small_clean_budget_16k_discrete \
+  #       out=runs/ladder_long vars.suite=long
+  - name: train_small_clean_budget_16k
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}",
+          "name=small_clean_budget_16k", "out_dir={out}", "data.datasets=[{out}/data/{suite}]",
+          "data.tokenizers={out}/tokenizers", "data.cache_dir={out}/cache", "train.steps={steps_budget_16k}",
+          "train.eval_every=250", "train.save_every=250", "model.history=1", "data.wm_ratio=0.2",
+          "model.backbone.hidden_size=128", "model.backbone.intermediate_size=344", "data.group_by_kind=true"]
+    outputs: ["{out}/small_clean_budget_16k/checkpoints/last"]
+  - name: "eval_small_clean_budget_16k_{mode}"
+    foreach: [{mode: [continuous, discrete]}]
+    run: [rynn-eval, --policy, "{out}/small_clean_budget_16k/checkpoints/last", --mode, "{mode}", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_clean_budget_16k_{mode}"]
+    outputs: ["{out}/eval/small_clean_budget_16k_{mode}/results.json"]
   - name: results
     builtin: results
     args:
