@@ -25,8 +25,8 @@ from rynn.sim.rollout import (  # noqa: F401 - the failure reasons and seeds, re
     FAIL_TERMINATED,
     FAIL_TIMEOUT,
     FAIL_UNSTABLE,
-    SEED_MASK,
     GOAL_INFO,
+    SEED_MASK,
     episode_seed,
     exception_reason,
     physics_warnings,
@@ -60,8 +60,8 @@ class EpisodeResult:
     failure: str | None
     digest: str  # sha256 prefix of every action taken and the final state: equal digests = identical rollouts
     wall_time_s: float
-    # how far it got: the goal's predicates (the env's reset info), the first step after which each held (None:
-    # never) and whether each held at the end; empty for an env that does not report them
+    # how far it got: the goal's predicates (the env's reset info), the first step after which each held (0: at the
+    # reset, None: never) and whether each held at the end; empty for an env that does not report them
     goal: tuple[str, ...] = ()
     goal_first_step: tuple[int | None, ...] = ()
     goal_final: tuple[bool, ...] = ()
@@ -163,6 +163,7 @@ def run_episode(env: gym.Env, policy: Policy, spec: EpisodeSpec, seed: int) -> E
         seed_everything(ep_seed, policy)
         obs, info = env.reset(seed=ep_seed, options={"init_state": spec.init_state})
         goal = tuple(str(name) for name in info.get(GOAL_INFO, ()))
+        rollout.outcome.track_goal(info)  # step 0: what holds at the reset (and a record as long as the goal)
         policy.reset()
         rollout.loop(env, policy, obs, str(env.unwrapped.instruction))
     except KeyboardInterrupt:

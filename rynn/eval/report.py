@@ -138,12 +138,13 @@ def markdown_table(summary: Mapping[str, Any]) -> str:
     if failing:
         lines += ["", "| suite | task | failures |", "| --- | ---: | --- |"]
         lines += [f"| {s} | {t} | " + "; ".join(f"{n}x {why}" for why, n in f.items()) + " |" for s, t, f in failing]
-    progress = [(suite, task, p) for suite, entry in summary["suites"].items()
-                for task, t in entry["tasks"].items() if len(t.get("goal_progress", [])) > 1 for p in t["goal_progress"]]
+    progress = [(suite, task, p) for suite, entry in summary["suites"].items() for task, t in entry["tasks"].items()
+                if len(t.get("goal_progress", [])) > 1 for p in t["goal_progress"]]
     if progress:  # multi-step goals only: for one predicate, reaching it is the success
-        lines += ["", "| suite | task | goal predicate | reached | held at the end |", "| --- | ---: | --- | ---: | ---: |"]
-        lines += [f"| {s} | {t} | {p['predicate']} | {p['reached']}/{p['episodes']} | {p['held_at_end']}/{p['episodes']} |"
-                  for s, t, p in progress]
+        lines += ["", "| suite | task | goal predicate | reached | held at the end |",
+                  "| --- | ---: | --- | ---: | ---: |"]
+        lines += [f"| {s} | {t} | {p['predicate']} | {p['reached']}/{p['episodes']} | "
+                  f"{p['held_at_end']}/{p['episodes']} |" for s, t, p in progress]
     if "robustness" in summary:
         lines += ["", robustness_table(summary["robustness"]).rstrip("\n")]
     return "\n".join(lines) + "\n"

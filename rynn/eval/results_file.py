@@ -60,8 +60,8 @@ class EpisodeRecord:
     policy_time_s: float
     wall_time_s: float
     # how far it got (rynn.sim.rollout.StepOutcome): the goal's predicates, the first step after which each held
-    # (None: never) and whether each held at the end. Empty where the env does not report them, and in files
-    # written before they were recorded (such files still load).
+    # (0: at the reset, None: never) and whether each held at the end. Empty where the env does not report them,
+    # and in files written before they were recorded (such files still load).
     goal: list[str] = field(default_factory=list)
     goal_first_step: list[int | None] = field(default_factory=list)
     goal_final: list[bool] = field(default_factory=list)

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 from fixtures.fake_env import MAX_STEPS, SUCCESS_STEPS, chunking_factory, make_fake_env
 
-from rynn.eval.episode import FAIL_NONFINITE, FAIL_TIMEOUT, FAIL_UNSTABLE, EpisodeSpec, episode_seed
+from rynn.eval.episode import FAIL_NONFINITE, FAIL_TIMEOUT, FAIL_UNSTABLE, EpisodeSpec, episode_seed, run_episode
 from rynn.eval.harness import FAIL_WORKER_DIED, run_episodes
 from rynn.eval.policies import BuiltinPolicyFactory
 from rynn.eval.report import latency_report, markdown_table, summarize, write_reports
+from rynn.eval.results_file import EpisodeRecord
 from rynn.sim.rollout import GOAL_HELD_INFO, SimEnvFactory, StepOutcome
 
 RANDOM = BuiltinPolicyFactory("random")
@@ -160,3 +161,22 @@ def test_a_two_step_task_records_how_far_each_episode_got(tmp_path):
         {"predicate": "Open(cabinet)", "reached": 1, "held_at_end": 1, "episodes": 2},
         {"predicate": "In(red_block, cabinet)", "reached": 1, "held_at_end": 1, "episodes": 2}]
     assert "| long | 0 | Open(cabinet) | 1/2 | 1/2 |" in markdown_table(summary)
+
+
+class _Crashing:
+    """A policy whose first action raises."""
+
+    def reset(self) -> None:
+        pass
+
+    def select_action(self, observation):
+        raise RuntimeError("no action")
+
+
+def test_an_episode_that_crashes_before_its_first_step_keeps_a_whole_goal_record():
+    env = SimEnvFactory(render=False)("long", 0)
+    result = run_episode(env, _Crashing(), EpisodeSpec("long", 0, 0), seed=1)
+    assert result.failure.startswith("exception: RuntimeError: no action")
+    assert result.goal_first_step == (None, None) and result.goal_final == (False, False)  # nothing held at reset
+    back = EpisodeRecord.from_dict(result.record().to_dict(), "here")  # loads: one entry per predicate in each
+    assert back.goal == list(result.goal)
