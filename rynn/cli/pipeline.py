@@ -1,10 +1,11 @@
-"""`rynn-pipeline RECIPE [--only STAGE[,STAGE...]] [key=value | vars.key=value ...]`: run a pipeline recipe
-stage by stage.
+"""`rynn-pipeline RECIPE [--only STAGE[,STAGE...]] [--redo STAGE[,STAGE...]] [key=value | vars.key=value ...]`:
+run a pipeline recipe stage by stage.
 
 `make demo` runs `rynn-pipeline recipes/demo.yaml`; recipes/results.yaml makes the tables of docs/RESULTS.md.
 Finished stages are skipped on a re-run (their fingerprints match); an interrupted stage resumes. `--only` runs
 just the named stages (their fingerprints are those of a full run), so independent stages can run in parallel
-processes and a later full run skips what they finished.
+processes and a later full run skips what they finished. `--redo` runs the named stages again even when finished
+(to re-measure with newer code); with no `--only`, the other stages run or skip as usual.
 """
 
 from __future__ import annotations
@@ -45,18 +46,19 @@ def _main(prog: str, argv: list[str]) -> int:
         return 0 if argv else 2
     from rynn.pipeline.stages import Runner, load_pipeline
 
-    argv, only = list(argv), None
-    if "--only" in argv:
-        i = argv.index("--only")
-        if i + 1 >= len(argv) or argv[i + 1].startswith("-"):
-            print(f"{prog}: error: --only needs comma-separated stage names", file=sys.stderr)
-            return 2
-        only = [s for s in argv.pop(i + 1).split(",") if s]
-        argv.pop(i)
+    argv, names = list(argv), {}
+    for flag in ("--only", "--redo"):
+        if flag in argv:
+            i = argv.index(flag)
+            if i + 1 >= len(argv) or argv[i + 1].startswith("-"):
+                print(f"{prog}: error: {flag} needs comma-separated stage names", file=sys.stderr)
+                return 2
+            names[flag] = [s for s in argv.pop(i + 1).split(",") if s]
+            argv.pop(i)
     pipeline = load_pipeline(argv[0], argv[1:])
     t0 = time.perf_counter()
     try:
-        Runner(pipeline, {"report": _report, "results": _results}).run(only)
+        Runner(pipeline, {"report": _report, "results": _results}).run(names.get("--only"), names.get("--redo", ()))
     except (RuntimeError, ConfigError) as e:
         print(f"{prog}: error: {e}", file=sys.stderr)
         return 1

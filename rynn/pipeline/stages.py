@@ -161,15 +161,16 @@ class Runner:
         tmp.write_text(json.dumps(data, indent=2))
         tmp.replace(self._marker(name))
 
-    def run(self, only: Sequence[str] | None = None) -> dict[str, dict]:
+    def run(self, only: Sequence[str] | None = None, redo: Sequence[str] = ()) -> dict[str, dict]:
         """Run every stage (or just the stages named in `only`, in recipe order); returns {stage: marker} with
-        status, fingerprint and seconds.
+        status, fingerprint and seconds. Stages named in `redo` run again from the start even when finished (a
+        re-measurement with newer code: their inputs did not change, so their fingerprints did not either).
 
         Fingerprints chain through the commands, not through the runs, so `only` gives a stage the same
         fingerprint as a full run does: independent stages can run as parallel `--only` processes, and a later full
         run skips what they finished. A skipped stage's marker (if any) is passed on to builtins unchanged."""
         names = [st.name for st in self.p.stages]
-        unknown = sorted(set(only or ()) - set(names))
+        unknown = sorted((set(only or ()) | set(redo)) - set(names))
         if unknown:
             raise ConfigError(f"unknown stage names {unknown}; this pipeline has {names}")
         upstream, results = "", {}
@@ -183,11 +184,12 @@ class Runner:
                 if marker:
                     results[st.name] = marker
                 continue
-            results[st.name] = self._run_stage(i, n, st, argv, fp, results)
+            results[st.name] = self._run_stage(i, n, st, argv, fp, results, redo=st.name in redo)
         return results
 
-    def _run_stage(self, i: int, n: int, st: Stage, argv: list[str], fp: str, results: dict) -> dict:
-        prev = self._read(st.name)
+    def _run_stage(self, i: int, n: int, st: Stage, argv: list[str], fp: str, results: dict,
+                   redo: bool = False) -> dict:
+        prev = {} if redo else self._read(st.name)  # a redo starts as a first run would
         outputs = [Path(self.p.fill(o)) for o in st.outputs]
         if prev.get("fingerprint") == fp and prev.get("status") == "done" and all(o.exists() for o in outputs):
             self.log(f"[{i}/{n}] {st.name}: done already ({prev['seconds']:.0f} s), skipped")

@@ -102,6 +102,20 @@ def test_cli_only_option(tmp_path, capsys):
     assert "--only needs comma-separated stage names" in capsys.readouterr().err
 
 
+def test_redo_runs_a_finished_stage_again_and_only_it(tmp_path):
+    from rynn.cli.pipeline import main
+
+    path = _recipe(tmp_path)
+    out = tmp_path / "out"
+    _run(path)
+    assert main([str(path), "--only", "make,copy", "--redo", "copy"]) == 0  # make is done: skipped; copy runs again
+    assert (out / "count_a").read_text() == "x" and (out / "count_b").read_text() == "xx"
+    _run(path)  # the redo kept the fingerprint: a later run skips it
+    assert (out / "count_b").read_text() == "xx"
+    with pytest.raises(ConfigError, match=r"unknown stage names \['nope'\]"):
+        Runner(load_pipeline(path), {}, log=lambda m: None).run(redo=["nope"])
+
+
 def test_foreach_makes_one_stage_per_combination_in_order(tmp_path):
     from rynn.pipeline.stages import Pipeline
 
