@@ -49,6 +49,7 @@ vars:
   heldout_episodes: 10
   first_select: 0                # section 25: the head per task is picked on training init states 0-9, apart
   select_episodes: 10            #   from the held-out 40-49
+  select_episodes_short: 5       # section 25's cheaper pick: init states 0-4 only, half the selection's episodes
   eval_seed: 7
 stages:
   - name: record
@@ -583,6 +584,49 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_clean_budget_16k_{mode}"]
     outputs: ["{out}/eval/small_clean_budget_16k_{mode}/results.json"]
+  # Section 27, the long suite's recoveries alone: small_dart_xyz_budget_16k's run on the DART-xyz demos alone (the
+  # clean share dropped instead of the DART share, so 16,000 steps see each DART frame about 1.5x as often), its two
+  # heads on the same held-out episodes. Last, for the same reason as above:
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only train_small_dartonly_budget_16k out=runs/ladder_long \
+  #       vars.suite=long
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dartonly_budget_16k_continuous,\
+  #       eval_small_dartonly_budget_16k_discrete out=runs/ladder_long vars.suite=long
+  - name: train_small_dartonly_budget_16k
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}",
+          "name=small_dartonly_budget_16k", "out_dir={out}", "data.datasets=[{out}/data/{suite}_dart_xyz]",
+          "data.tokenizers={out}/tokenizers", "data.cache_dir={out}/cache", "train.steps={steps_budget_16k}",
+          "train.eval_every=250", "train.save_every=250", "model.history=1", "data.wm_ratio=0.2",
+          "model.backbone.hidden_size=128", "model.backbone.intermediate_size=344", "data.group_by_kind=true"]
+    outputs: ["{out}/small_dartonly_budget_16k/checkpoints/last"]
+  - name: "eval_small_dartonly_budget_16k_{mode}"
+    foreach: [{mode: [continuous, discrete]}]
+    run: [rynn-eval, --policy, "{out}/small_dartonly_budget_16k/checkpoints/last", --mode, "{mode}", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dartonly_budget_16k_{mode}"]
+    outputs: ["{out}/eval/small_dartonly_budget_16k_{mode}/results.json"]
+  # Section 25's cheaper pick, so that the picked policy fits the 2 hours: the same selection on init states
+  # 0..{select_episodes_short}-1 only (half the episodes, under {out}/select5), its pick, and the pick on the
+  # held-out init states. Last, for the same reason as above:
+  #   rynn-pipeline recipes/ladder.yaml --only select5_small_dart_xyz_budget_16k_refit_continuous,\
+  #       select5_small_dart_xyz_budget_16k_refit_discrete,pick_heads5_small_dart_xyz_budget_16k_refit,\
+  #       eval_small_dart_xyz_budget_16k_refit_picked5 out=runs/ladder_goal vars.suite=goal
+  - name: "select5_small_dart_xyz_budget_16k_refit_{mode}"
+    foreach: [{mode: [continuous, discrete]}]
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_16k_refit", --mode, "{mode}", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{select_episodes_short}", --first-init-state, "{first_select}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/select5/small_dart_xyz_budget_16k_refit_{mode}"]
+    outputs: ["{out}/select5/small_dart_xyz_budget_16k_refit_{mode}/results.json"]
+  - name: pick_heads5_small_dart_xyz_budget_16k_refit
+    run: [rynn-pick-heads, "{out}/select5/small_dart_xyz_budget_16k_refit_continuous",
+          "{out}/select5/small_dart_xyz_budget_16k_refit_discrete", --out,
+          "{out}/select5/small_dart_xyz_budget_16k_refit_picked.json"]
+    outputs: ["{out}/select5/small_dart_xyz_budget_16k_refit_picked.json"]
+  - name: eval_small_dart_xyz_budget_16k_refit_picked5
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_16k_refit", --mode, continuous, --policy-option,
+          "task_modes={out}/select5/small_dart_xyz_budget_16k_refit_picked.json", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_budget_16k_refit_picked5"]
+    outputs: ["{out}/eval/small_dart_xyz_budget_16k_refit_picked5/results.json"]
   - name: results
     builtin: results
     args:
