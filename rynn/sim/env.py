@@ -13,7 +13,7 @@ from rynn.sim.assets import BURNER_OFF, BURNER_ON, OBJECT_KINDS
 from rynn.sim.init_states import NUM_INIT_STATES, init_state
 from rynn.sim.perturb import Perturbation, Perturber
 from rynn.sim.perturb_geometry import DISTRACTOR_KINDS, distractor_body, distractor_xml
-from rynn.sim.predicates import holds, turned_on
+from rynn.sim.predicates import goal_held, turned_on
 from rynn.sim.rollout import GOAL_HELD_INFO, GOAL_INFO
 from rynn.sim.scene import FINGER_OPEN, FINGER_TIP, MAX_IMAGE_SIZE, N_SUBSTEPS, TABLE_TOP, build_model
 from rynn.sim.spec import load_suite
@@ -245,7 +245,7 @@ class RynnEnv(gym.Env):
         return img
 
     def _goal_held(self) -> tuple[bool, ...]:
-        return tuple(bool(holds(self.world, p)) for p in self.task_spec.goal)
+        return goal_held(self.world, self.task_spec.goal)
 
     def _info(self, held: tuple[bool, ...]) -> dict[str, Any]:
         return {"is_success": all(held), GOAL_HELD_INFO: held, "init_state": self.init_index,

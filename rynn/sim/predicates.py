@@ -75,6 +75,6 @@ def holds(world: World, predicate: Predicate) -> bool:
     return _EVAL[predicate.name](world, *predicate.args)
 
 
-def goal_reached(world: World, goal: tuple[Predicate, ...]) -> bool:
-    """Whether every predicate of the goal conjunction holds."""
-    return all(holds(world, p) for p in goal)
+def goal_held(world: World, goal: tuple[Predicate, ...]) -> tuple[bool, ...]:
+    """Which predicates of the goal conjunction hold now, in the goal's order (the goal is reached when all do)."""
+    return tuple(bool(holds(world, p)) for p in goal)

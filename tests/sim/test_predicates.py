@@ -81,7 +81,7 @@ def test_goal_conjunction_and_held_object(kitchen):
     task = rs.load_suite("goal").task("block_on_plate")
     plate = kitchen.pos("plate")
     _place(kitchen, "red_block", plate + [0.0, 0.0, 0.032])
-    assert P.goal_reached(kitchen, task.goal)
+    assert P.goal_held(kitchen, task.goal) == (True,)
     # Close the fingers on the block where it lies: a held block is not "on" anything.
     m, d = kitchen.model, kitchen.data
     gadr = m.jnt_qposadr[m.body_jntadr[kitchen.gripper]]
@@ -90,4 +90,4 @@ def test_goal_conjunction_and_held_object(kitchen):
     d.ctrl[:] = 0.0
     mujoco.mj_step(m, d, nstep=150)
     assert kitchen.touching_fingers("red_block") == 2
-    assert not P.goal_reached(kitchen, task.goal)
+    assert P.goal_held(kitchen, task.goal) == (False,)
