@@ -50,6 +50,7 @@ vars:
   first_select: 0                # section 25: the head per task is picked on training init states 0-9, apart
   select_episodes: 10            #   from the held-out 40-49
   select_episodes_short: 5       # section 25's cheaper pick: init states 0-4 only, half the selection's episodes
+  steps_bf16: 20000              # section 28: bf16 autocast, 1.33x the steps a minute (measured), so 1.25x the steps
   eval_seed: 7
 stages:
   - name: record
@@ -627,6 +628,52 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_budget_16k_refit_picked5"]
     outputs: ["{out}/eval/small_dart_xyz_budget_16k_refit_picked5/results.json"]
+  # Section 28, a faster step: small_dart_xyz_budget_16k's run under bf16 autocast (this CPU has AVX512-BF16;
+  # 1.33x the steps a second, measured side by side), so the same 2 hours hold {steps_bf16} steps; its refit, also
+  # under bf16 autocast (--bf16), both heads' cheaper selection, the pick, and the held-out evaluations. Last, for
+  # the same reason as above:
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_bf16,refit_small_dart_xyz_bf16 \
+  #       out=runs/ladder_goal vars.suite=goal
+  #   rynn-pipeline recipes/ladder.yaml --only select5_small_dart_xyz_bf16_refit_continuous,\
+  #       select5_small_dart_xyz_bf16_refit_discrete,pick_heads5_small_dart_xyz_bf16_refit,\
+  #       eval_small_dart_xyz_bf16_refit_picked5,eval_small_dart_xyz_bf16_refit_continuous,\
+  #       eval_small_dart_xyz_bf16_discrete out=runs/ladder_goal vars.suite=goal
+  - name: train_small_dart_xyz_bf16
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}",
+          "name=small_dart_xyz_bf16", "out_dir={out}", "data.datasets=[{out}/data/{suite},{out}/data/{suite}_dart_xyz]",
+          "data.tokenizers={out}/tokenizers", "data.cache_dir={out}/cache", "train.steps={steps_bf16}",
+          "train.eval_every=250", "train.save_every=250", "model.history=1", "data.wm_ratio=0.2",
+          "model.backbone.hidden_size=128", "model.backbone.intermediate_size=344", "data.group_by_kind=true",
+          "train.mixed_precision=bf16"]
+    outputs: ["{out}/small_dart_xyz_bf16/checkpoints/last"]
+  - name: refit_small_dart_xyz_bf16
+    run: [rynn-refit-head, "{out}/small_dart_xyz_bf16/checkpoints/last", --out, "{out}/small_dart_xyz_bf16_refit",
+          --steps, "{refit_steps}", --bf16]
+    outputs: ["{out}/small_dart_xyz_bf16_refit/head_refit.json"]
+  - name: "select5_small_dart_xyz_bf16_refit_{mode}"
+    foreach: [{mode: [continuous, discrete]}]
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_bf16_refit", --mode, "{mode}", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{select_episodes_short}", --first-init-state, "{first_select}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/select5/small_dart_xyz_bf16_refit_{mode}"]
+    outputs: ["{out}/select5/small_dart_xyz_bf16_refit_{mode}/results.json"]
+  - name: pick_heads5_small_dart_xyz_bf16_refit
+    run: [rynn-pick-heads, "{out}/select5/small_dart_xyz_bf16_refit_continuous",
+          "{out}/select5/small_dart_xyz_bf16_refit_discrete", --out,
+          "{out}/select5/small_dart_xyz_bf16_refit_picked.json"]
+    outputs: ["{out}/select5/small_dart_xyz_bf16_refit_picked.json"]
+  - name: eval_small_dart_xyz_bf16_refit_picked5
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_bf16_refit", --mode, continuous, --policy-option,
+          "task_modes={out}/select5/small_dart_xyz_bf16_refit_picked.json", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_bf16_refit_picked5"]
+    outputs: ["{out}/eval/small_dart_xyz_bf16_refit_picked5/results.json"]
+  - name: "eval_small_dart_xyz_bf16_{head}"
+    foreach: [{head: [refit_continuous], policy: [small_dart_xyz_bf16_refit], mode: [continuous]},
+              {head: [discrete], policy: [small_dart_xyz_bf16/checkpoints/last], mode: [discrete]}]
+    run: [rynn-eval, --policy, "{out}/{policy}", --mode, "{mode}", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_bf16_{head}"]
+    outputs: ["{out}/eval/small_dart_xyz_bf16_{head}/results.json"]
   - name: results
     builtin: results
     args:

@@ -220,3 +220,23 @@ def test_head_lr_scale_gives_the_continuous_head_its_own_rate_through_the_schedu
         TrainConfig(head_lr_scale=0.0)
     plain = rt.build_optimizer(model, TrainConfig(lr=1e-3, fused_adamw=False))  # the two groups of before
     assert [g["weight_decay"] for g in plain.param_groups] == [0.05, 0.0]
+
+
+def test_bf16_autocast_trains_beside_float32_and_keeps_float32_weights(data_dir, tmp_path):
+    """train.mixed_precision=bf16 (section 28's faster step on a CPU with AVX512-BF16): the forward pass runs under
+    bf16 autocast, so its losses differ from float32's by rounding only, and the saved weights stay float32."""
+    from accelerate.state import AcceleratorState
+
+    fp32 = run(data_dir, tmp_path, "fp32", mixed_precision="no", grad_accum=1)
+    AcceleratorState._reset_state(reset_partial_state=True)  # one process holds one precision: a new run's, here
+    try:
+        bf16 = run(data_dir, tmp_path, "bf16", mixed_precision="bf16", grad_accum=1)
+    finally:
+        AcceleratorState._reset_state(reset_partial_state=True)  # the next test's runs start from float32 again
+    first = ("loss/total", "loss/action_ce", "loss/image_ce", "loss/action_l1")
+    for key in first:  # the same initial weights and batch: rounding apart, the same first loss
+        assert bf16[1][key] == pytest.approx(fp32[1][key], rel=0.05), key
+    assert bf16[1]["loss/total"] != fp32[1]["loss/total"]  # autocast was on: bf16 rounding shows
+    assert all(np.isfinite(bf16[s]["loss/total"]) for s in bf16)
+    model, _ = load_pretrained(latest(tmp_path / "bf16"))
+    assert {p.dtype for p in model.parameters()} == {torch.float32}

@@ -14,7 +14,8 @@ episodes; the held-out split stays the run's. The backbone, the LM head and the
 tokenizers are unchanged, so the discrete head of the output folder is the checkpoint's.
 
 `binned_dims` gives the refit head a classifier over bins for those dimensions (model.head.binned_dims,
-rynn/model/continuous_head.py), started fresh beside the checkpoint's trained head.
+rynn/model/continuous_head.py), started fresh beside the checkpoint's trained head. `bf16` runs the extraction
+and the fit under bf16 autocast (the weights stay float32), the refit's side of `train.mixed_precision=bf16`.
 
 The output is the checkpoint folder (without its training state) with the refit head's weights and
 `head_refit.json` (the source, the settings, the held-out L1 before and after, overall and per action
@@ -75,6 +76,9 @@ class HeadRefitConfig:
     extra_first_frames: int = option(0, help="of the extra datasets, keep only the samples of each episode's first "
                                              "N frames (a driven episode's approach and first grasp, not the "
                                              "retries after a failed one); 0: every frame")
+    bf16: bool = option(False, help="extract the prompt states and fit the head under bf16 autocast (faster where "
+                                    "the CPU multiplies bf16 natively, e.g. AVX512-BF16; the held-out L1 of the "
+                                    "report is measured in float32), as train.mixed_precision=bf16 trains")
 
     def __post_init__(self) -> None:
         for name in ("steps", "batch_size", "eval_every", "save_every", "feature_batch"):
@@ -140,15 +144,18 @@ def first_frames(items: Sequence[tuple[Dataset, int]], frames: int) -> list[tupl
 
 @torch.no_grad()
 def prompt_features(model: torch.nn.Module, items: Sequence[tuple[Dataset, int]], collate: Callable,
-                    batch_size: int, desc: str = "prompt states", progress: bool = True) -> PromptFeatures:
-    """Run the backbone over `items` (see policy_items) and keep the hidden states of their prompts."""
+                    batch_size: int, desc: str = "prompt states", progress: bool = True,
+                    bf16: bool = False) -> PromptFeatures:
+    """Run the backbone over `items` (see policy_items) and keep the hidden states of their prompts; `bf16` runs
+    the backbone under bf16 autocast."""
     if not items:
         raise ValueError(f"{desc}: no policy samples to extract (is data.wm_ratio 1?)")
     model.eval()
     chunks: list[tuple[torch.Tensor, ...]] = []
     for s in tqdm(range(0, len(items), batch_size), desc=desc, unit="batch", disable=not progress):
         batch = collate([part[i] for part, i in items[s:s + batch_size]])
-        hidden = model.hidden_states(batch[INPUT_IDS], batch[SEGMENT_IDS])  # (B, T, D)
+        with _autocast(model, bf16):
+            hidden = model.hidden_states(batch[INPUT_IDS], batch[SEGMENT_IDS])  # (B, T, D)
         prompt, p = prompt_prefix(batch[SEGMENT_IDS])  # what the continuous head reads
         chunks.append((hidden[:, :p].half(), prompt[:, :p], batch[ACTIONS].float(), batch[ACTION_MASK]))
     longest = max(c[0].shape[1] for c in chunks)
@@ -159,6 +166,11 @@ def prompt_features(model: torch.nn.Module, items: Sequence[tuple[Dataset, int]]
 
     return PromptFeatures(torch.cat([pad(c[0]) for c in chunks]), torch.cat([pad(c[1]) for c in chunks]),
                           torch.cat([c[2] for c in chunks]), torch.cat([c[3] for c in chunks]))
+
+
+def _autocast(module: torch.nn.Module, bf16: bool) -> torch.autocast:
+    """bf16 autocast on `module`'s device when `bf16`, else a context that changes nothing."""
+    return torch.autocast(next(module.parameters()).device.type, dtype=torch.bfloat16, enabled=bf16)
 
 
 @torch.no_grad()
@@ -230,9 +242,9 @@ def refit_head(checkpoint: str | Path, out: str | Path, config: HeadRefitConfig 
         extra = build_training_data(replace(recipe.data, datasets=extras, held_out_fraction=0.0), model.config,
                                     recipe.train.seed, Accelerator(cpu=True))
         items += first_frames(policy_items(extra.train), cfg.extra_first_frames)
-    train = prompt_features(model, items, data.collate, cfg.feature_batch, "train prompts", progress)
+    train = prompt_features(model, items, data.collate, cfg.feature_batch, "train prompts", progress, cfg.bf16)
     held = prompt_features(model, policy_items(data.held_out), data.collate, cfg.feature_batch, "held-out prompts",
-                           progress)
+                           progress, cfg.bf16)
     extract_s = time.perf_counter() - t0
 
     source_head = model.action_head  # "before" is the checkpoint's head, as it acts, also when the refit bins
@@ -288,7 +300,8 @@ def refit_head(checkpoint: str | Path, out: str | Path, config: HeadRefitConfig 
                 for group in optimizer.param_groups:
                     group["lr"] = cfg.lr_at(step)
                 hidden, mask, actions, step_mask = train.rows(torch.tensor(order.batch(step)))
-                loss, _ = head.loss(hidden, mask, actions, step_mask)
+                with _autocast(head, cfg.bf16):
+                    loss, _ = head.loss(hidden, mask, actions, step_mask)
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 torch.nn.utils.clip_grad_norm_(head.parameters(), cfg.grad_clip)

@@ -10,6 +10,7 @@ from rynn.eval.metrics import wilson_interval
 from rynn.eval.results_file import EpisodeRecord, EvalResults
 from rynn.pipeline.results import collect, markdown, policy_name, write_results
 from rynn.pipeline.stages import load_pipeline
+from rynn.training.recipe import TrainConfig
 
 
 def write_eval(folder, policy, mode, successes, init0=40, suites=("spatial",)):
@@ -272,6 +273,36 @@ def test_the_head_per_task_is_picked_apart_from_the_held_out_episodes():
     assert arg(picked, "--policy-option") == f"task_modes={arg('pick_heads_small_dart_xyz_budget_16k_refit', '--out')}"
     assert arg(picked, "--policy") == "runs/ladder/small_dart_xyz_budget_16k_refit"
     assert p.stages[-1].builtin == "results"
+
+
+def test_the_bf16_rung_is_the_16k_run_with_bf16_autocast_and_more_steps():
+    """Section 28: the faster step. The run is small_dart_xyz_budget_16k under train.mixed_precision=bf16 with the
+    steps the speed-up buys, its refit the same refit under --bf16, and its head per task is picked as section 25's
+    cheaper pick, on init states apart from the held-out ones."""
+    p = load_pipeline("recipes/ladder.yaml", ["out=runs/ladder_goal", "vars.suite=goal"])
+    argv = {s.name: [p.fill(a) for a in s.run] for s in p.stages if s.run}
+    assert sorted(set(argv["train_small_dart_xyz_bf16"]) ^ set(argv["train_small_dart_xyz_budget_16k"])) == [
+        "name=small_dart_xyz_bf16", "name=small_dart_xyz_budget_16k",
+        "train.head_lr_scale=1.0",  # the 16k run's foreach spells out the default (recipe.py), the bf16 run omits it
+        "train.mixed_precision=bf16", "train.steps=16000", "train.steps=20000"]
+    assert TrainConfig().head_lr_scale == 1.0
+    assert sorted(set(argv["refit_small_dart_xyz_bf16"]) ^ set(argv["refit_small_dart_xyz_budget_16k"])) == [
+        "--bf16", "runs/ladder_goal/small_dart_xyz_bf16/checkpoints/last", "runs/ladder_goal/small_dart_xyz_bf16_refit",
+        "runs/ladder_goal/small_dart_xyz_budget_16k/checkpoints/last",
+        "runs/ladder_goal/small_dart_xyz_budget_16k_refit"]
+    for new, old in [("select5_small_dart_xyz_bf16_refit_continuous", "select5_small_dart_xyz_budget_16k_refit_continuous"),
+                     ("select5_small_dart_xyz_bf16_refit_discrete", "select5_small_dart_xyz_budget_16k_refit_discrete"),
+                     ("pick_heads5_small_dart_xyz_bf16_refit", "pick_heads5_small_dart_xyz_budget_16k_refit"),
+                     ("eval_small_dart_xyz_bf16_refit_picked5", "eval_small_dart_xyz_budget_16k_refit_picked5")]:
+        assert [a.replace("budget_16k", "bf16") for a in argv[old]] == argv[new], new  # the same, of the new run
+    held = argv["eval_small_dart_xyz_bf16_refit_picked5"]
+    select = argv["select5_small_dart_xyz_bf16_refit_continuous"]
+    first, n = int(select[select.index("--first-init-state") + 1]), int(select[select.index("--episodes") + 1])
+    assert first + n <= int(held[held.index("--first-init-state") + 1])
+    plain = argv["eval_small_dart_xyz_budget_16k_refit_continuous"]
+    assert [a.replace("budget_16k", "bf16") for a in plain] == argv["eval_small_dart_xyz_bf16_refit_continuous"]
+    discrete = argv["eval_small_dart_xyz_budget_16k_discrete"]
+    assert [a.replace("budget_16k", "bf16") for a in discrete] == argv["eval_small_dart_xyz_bf16_discrete"]
 
 
 def test_the_ladder_runs_another_suite_in_a_folder_of_its_own():

@@ -193,3 +193,18 @@ def test_first_frames_keeps_each_episode_s_first_frames(checkpoint: Path) -> Non
     assert all(part.rows[i] - part.ep_start[i] < 3 for part, i in kept)
     with pytest.raises(ValueError, match="extra_first_frames cuts the extra datasets' episodes"):
         HeadRefitConfig(extra_first_frames=3)
+
+
+def test_a_bf16_refit_fits_beside_the_float32_one(checkpoint: Path, refit: tuple[Path, dict], tmp_path: Path) -> None:
+    """--bf16 extracts and fits under bf16 autocast: the same head, seed and data order, so its fit and its
+    held-out L1 stay close to the float32 refit's, and bf16 rounding makes them differ; the weights stay float32."""
+    _, fp32 = refit
+    report = refit_head(checkpoint, tmp_path / "bf16", HeadRefitConfig(**{**CONFIG.__dict__, "bf16": True}),
+                        progress=False)
+    assert report["config"]["bf16"] is True and fp32["config"]["bf16"] is False
+    assert report["train_l1_after"] < report["train_l1_before"]
+    assert report["held_out_l1_after"] == pytest.approx(fp32["held_out_l1_after"], rel=0.1)
+    assert report["held_out_l1_after"] != fp32["held_out_l1_after"]  # autocast was on
+    assert report["held_out_samples"] == fp32["held_out_samples"]
+    weights = _weights(tmp_path / "bf16")
+    assert {w.dtype for k, w in weights.items() if k.startswith("action_head.")} == {torch.float32}
