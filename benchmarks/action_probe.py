@@ -1,12 +1,13 @@
 """How far a checkpoint's heads follow the demos, per translation axis, on recorded frames.
 
     python benchmarks/action_probe.py CHECKPOINT DATASET [--modes continuous,discrete] [--every 8]
-        [--task 8 --first-frames 4 --frame-step 1]
+        [--task 8 --first-frames 4 --frame-step 1] [--axes x,y,z,yaw]
 
 Every 8th episode, every 4th frame, each head predicts the chunk from the demo's own frame: the std of the demo
 action and of the prediction, their correlation and the mean absolute error, per head. A head that ignores what it
 sees predicts the mean of an object-dependent axis (std near 0). Both heads read the same frames, so their rows
-compare the heads of one backbone directly.
+compare the heads of one backbone directly. `--axes` picks the action dimensions reported (default the translation;
+`yaw` is the wrist's turn, which the drawer and the stove's knob need: docs/RESULTS.md section 29).
 
 `--task T` probes only the episodes of task T (every `--every`-th of them), and `--first-frames N` only the first
 N frames of each (the start of the approach, where the action depends on where the object lies within the task's
@@ -23,7 +24,8 @@ import torch
 from rynn.data.lerobot_io import LeRobotSource
 from rynn.policy import MODES, RynnPolicy
 
-AXES = ("x", "y", "z")
+AXES = ("x", "y", "z", "roll", "pitch", "yaw", "gripper")  # the action's dimensions, in order
+DEFAULT_AXES = "x,y,z"
 
 
 def probe_frames(src: LeRobotSource, every: int, task: int | None = None, first_frames: int | None = None,
@@ -61,6 +63,22 @@ def probe(checkpoint: str, dataset: str, modes: list[str], every: int, task: int
     return out
 
 
+def parse_axes(text: str) -> list[int]:
+    """'x,y,yaw' -> the action dimensions [0, 1, 5]."""
+    names = [a.strip() for a in text.split(",") if a.strip()]
+    bad = [a for a in names if a not in AXES]
+    if bad or not names:
+        raise ValueError(f"--axes must name action dimensions among {AXES}, got {text!r}")
+    return [AXES.index(a) for a in names]
+
+
+def axis_row(pred: np.ndarray, true: np.ndarray) -> tuple[float, float, float | None, float]:
+    """(demo std, prediction std, correlation or None where either is constant, mean absolute error) of one axis."""
+    ps, ts = float(pred.std()), float(true.std())
+    corr = float(np.corrcoef(pred, true)[0, 1]) if ps > 1e-9 and ts > 1e-9 else None
+    return ts, ps, corr, float(np.abs(pred - true).mean())
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("checkpoint")
@@ -70,7 +88,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--task", type=int, default=None, help="only the episodes of this task index")
     parser.add_argument("--first-frames", type=int, default=None, help="only the first N frames of each episode")
     parser.add_argument("--frame-step", type=int, default=4, help="probe every N-th frame")
+    parser.add_argument("--axes", default=DEFAULT_AXES, help=f"comma-separated action dimensions among {AXES}")
     args = parser.parse_args(argv)
+    try:
+        axes = parse_axes(args.axes)
+    except ValueError as err:
+        parser.error(str(err))
     modes = args.modes.split(",")
     bad = sorted(set(modes) - set(MODES))
     if bad or args.every < 1 or args.frame_step < 1 or (args.first_frames or 1) < 1:
@@ -84,10 +107,10 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{args.checkpoint} on {n} frames of {args.dataset}{which}")
     print("| head | axis | demo std | prediction std | correlation | mean abs error |\n|---|---|---:|---:|---:|---:|")
     for mode, (pred, true) in rows.items():
-        for d, name in enumerate(AXES):
-            corr = np.corrcoef(pred[:, d], true[:, d])[0, 1]
-            print(f"| {mode} | {name} | {true[:, d].std():.3f} | {pred[:, d].std():.3f} | {corr:.2f} | "
-                  f"{np.abs(pred[:, d] - true[:, d]).mean():.3f} |")
+        for d in axes:
+            ts, ps, corr, err = axis_row(pred[:, d], true[:, d])
+            shown = "n/a" if corr is None else f"{corr:.2f}"  # a constant prediction has no correlation
+            print(f"| {mode} | {AXES[d]} | {ts:.3f} | {ps:.4f} | {shown} | {err:.3f} |")
 
 
 if __name__ == "__main__":

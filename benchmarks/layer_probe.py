@@ -9,7 +9,7 @@ by the last, a head that reads the last layer could not follow it, whatever its 
 state; a ridge regression (lambda 10, standardised features) is fit on `--train` evenly spaced policy samples of
 the run's own training split and tested on `--held-out` of its held-out split (the checkpoint's
 train_config.json names both, as rynn-refit-head reads them). Printed: R^2 and the mean absolute error of the
-first chunk step's normalised action, per layer, for x, y, z and the gripper.
+first chunk step's normalised action, per layer, for x, y, z, the yaw and the gripper.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 
-AXES = {"x": 0, "y": 1, "z": 2, "gripper": 6}
+AXES = {"x": 0, "y": 1, "z": 2, "yaw": 5, "gripper": 6}  # yaw: the wrist's turn (RESULTS section 29)
 RIDGE = 10.0
 
 

@@ -674,6 +674,102 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_bf16_{head}"]
     outputs: ["{out}/eval/small_dart_xyz_bf16_{head}/results.json"]
+  # Section 29, the continuous head's yaw: the L1 head's yaw (dim 5) is a constant on every backbone (its spread
+  # over demo frames 0.0001-0.0006 against the demos' 0.11-0.23), since 92-97% of the yaw labels are 0 and an L1
+  # fit sits at their median; the discrete head follows it (correlation 1.00). The refit of section 23's backbone
+  # with yaw classified into the head's bins instead (--binned-dims 5), its held-out evaluation, and section 25's
+  # cheaper pick against the same backbone's discrete head (whose selection runs there already). Last, for the
+  # same reason as above; goal and long the same way:
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only refit_small_dart_xyz_budget_16k_binyaw \
+  #       out=runs/ladder_goal vars.suite=goal
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_16k_binyaw_continuous,\
+  #       select5_small_dart_xyz_budget_16k_binyaw_continuous,pick_heads5_small_dart_xyz_budget_16k_binyaw,\
+  #       eval_small_dart_xyz_budget_16k_binyaw_picked5 out=runs/ladder_goal vars.suite=goal
+  - name: refit_small_dart_xyz_budget_16k_binyaw
+    run: [rynn-refit-head, "{out}/small_dart_xyz_budget_16k/checkpoints/last", --out,
+          "{out}/small_dart_xyz_budget_16k_binyaw", --steps, "{refit_steps}", --binned-dims, "5"]
+    outputs: ["{out}/small_dart_xyz_budget_16k_binyaw/head_refit.json"]
+  - name: eval_small_dart_xyz_budget_16k_binyaw_continuous
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_16k_binyaw", --mode, continuous, --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_budget_16k_binyaw_continuous"]
+    outputs: ["{out}/eval/small_dart_xyz_budget_16k_binyaw_continuous/results.json"]
+  - name: select5_small_dart_xyz_budget_16k_binyaw_continuous
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_16k_binyaw", --mode, continuous, --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{select_episodes_short}", --first-init-state, "{first_select}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out,
+          "{out}/select5/small_dart_xyz_budget_16k_binyaw_continuous"]
+    outputs: ["{out}/select5/small_dart_xyz_budget_16k_binyaw_continuous/results.json"]
+  - name: pick_heads5_small_dart_xyz_budget_16k_binyaw
+    run: [rynn-pick-heads, "{out}/select5/small_dart_xyz_budget_16k_binyaw_continuous",
+          "{out}/select5/small_dart_xyz_budget_16k_refit_discrete", --out,
+          "{out}/select5/small_dart_xyz_budget_16k_binyaw_picked.json"]
+    outputs: ["{out}/select5/small_dart_xyz_budget_16k_binyaw_picked.json"]
+  - name: eval_small_dart_xyz_budget_16k_binyaw_picked5
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_16k_binyaw", --mode, continuous, --policy-option,
+          "task_modes={out}/select5/small_dart_xyz_budget_16k_binyaw_picked.json", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_budget_16k_binyaw_picked5"]
+    outputs: ["{out}/eval/small_dart_xyz_budget_16k_binyaw_picked5/results.json"]
+  # Section 29 (cont.), yaw binned in training: the refit cannot give the head what its frozen features lack, so
+  # section 28's bf16 run at {steps_budget_16k} steps with the head's yaw classified into bins from the first step
+  # (model.head.binned_dims=[5]): the bins' cross-entropy then reaches the backbone, as the discrete head's does.
+  # Its joint heads on the held-out episodes, and section 25's cheaper pick between them. Last, as above:
+  #   OMP_NUM_THREADS=2 rynn-pipeline recipes/ladder.yaml --only train_small_dart_xyz_bf16_binyaw \
+  #       out=runs/ladder_goal vars.suite=goal
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_bf16_binyaw_continuous,\
+  #       eval_small_dart_xyz_bf16_binyaw_discrete,select5_small_dart_xyz_bf16_binyaw_continuous,\
+  #       select5_small_dart_xyz_bf16_binyaw_discrete,pick_heads5_small_dart_xyz_bf16_binyaw,\
+  #       eval_small_dart_xyz_bf16_binyaw_picked5 out=runs/ladder_goal vars.suite=goal
+  - name: train_small_dart_xyz_bf16_binyaw
+    run: [accelerate, launch, --config_file, "{accelerate_config}", -m, rynn.train, "{recipe}",
+          "name=small_dart_xyz_bf16_binyaw", "out_dir={out}",
+          "data.datasets=[{out}/data/{suite},{out}/data/{suite}_dart_xyz]", "data.tokenizers={out}/tokenizers",
+          "data.cache_dir={out}/cache", "train.steps={steps_budget_16k}", "train.eval_every=250",
+          "train.save_every=250", "model.history=1", "data.wm_ratio=0.2", "model.backbone.hidden_size=128",
+          "model.backbone.intermediate_size=344", "data.group_by_kind=true", "train.mixed_precision=bf16",
+          "model.head.binned_dims=[5]"]
+    outputs: ["{out}/small_dart_xyz_bf16_binyaw/checkpoints/last"]
+  - name: "eval_small_dart_xyz_bf16_binyaw_{mode}"
+    foreach: [{mode: [continuous, discrete]}]
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_bf16_binyaw/checkpoints/last", --mode, "{mode}",
+          --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state,
+          "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}", --out,
+          "{out}/eval/small_dart_xyz_bf16_binyaw_{mode}"]
+    outputs: ["{out}/eval/small_dart_xyz_bf16_binyaw_{mode}/results.json"]
+  - name: "select5_small_dart_xyz_bf16_binyaw_{mode}"
+    foreach: [{mode: [continuous, discrete]}]
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_bf16_binyaw/checkpoints/last", --mode, "{mode}",
+          --suite, "{suite}", --tasks, "{tasks}", --episodes, "{select_episodes_short}", --first-init-state,
+          "{first_select}", --seed, "{eval_seed}", --workers, "{workers}", --out,
+          "{out}/select5/small_dart_xyz_bf16_binyaw_{mode}"]
+    outputs: ["{out}/select5/small_dart_xyz_bf16_binyaw_{mode}/results.json"]
+  - name: pick_heads5_small_dart_xyz_bf16_binyaw
+    run: [rynn-pick-heads, "{out}/select5/small_dart_xyz_bf16_binyaw_continuous",
+          "{out}/select5/small_dart_xyz_bf16_binyaw_discrete", --out,
+          "{out}/select5/small_dart_xyz_bf16_binyaw_picked.json"]
+    outputs: ["{out}/select5/small_dart_xyz_bf16_binyaw_picked.json"]
+  - name: eval_small_dart_xyz_bf16_binyaw_picked5
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_bf16_binyaw/checkpoints/last", --mode, continuous,
+          --policy-option, "task_modes={out}/select5/small_dart_xyz_bf16_binyaw_picked.json", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_bf16_binyaw_picked5"]
+    outputs: ["{out}/eval/small_dart_xyz_bf16_binyaw_picked5/results.json"]
+  # Section 29 (cont.), the zero bin: a bin decodes to its centre, half a bin off the experts' exact 0 (goal's yaw:
+  # +0.0049, so 0.0024 rad of wrist turn a step). The discrete heads of section 23's run and of the binned-yaw run,
+  # and that run's binned-yaw continuous head, with the zero bins decoded as exactly 0 (exact_zero). Last, as above:
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_16k_discrete_exact0,\
+  #       eval_small_dart_xyz_bf16_binyaw_continuous_exact0,eval_small_dart_xyz_bf16_binyaw_discrete_exact0 \
+  #       out=runs/ladder_goal vars.suite=goal
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_16k_discrete_exact0 out=runs/ladder_long \
+  #       vars.suite=long
+  - name: "eval_{run}_{mode}_exact0"
+    foreach: [{run: [small_dart_xyz_budget_16k], mode: [discrete]},
+              {run: [small_dart_xyz_bf16_binyaw], mode: [continuous, discrete]}]
+    run: [rynn-eval, --policy, "{out}/{run}/checkpoints/last", --mode, "{mode}", --policy-option, "exact_zero=true",
+          --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state,
+          "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_{mode}_exact0"]
+    outputs: ["{out}/eval/{run}_{mode}_exact0/results.json"]
   - name: results
     builtin: results
     args:

@@ -52,6 +52,11 @@ class PolicyConfig:
     binarize_gripper: snap the gripper action (the last dimension) to -1 (open) or +1 (closed) at 0, as LIBERO
         policies do. The suite's experts only ever command -1 or +1, and the env closes the fingers linearly in
         between, so a regression head's hedged 0.2 would half-close them.
+    exact_zero: decode the action bin that holds 0 as exactly 0 (in the discrete head and in the continuous head's
+        binned dimensions), not as the bin's centre. The experts hold most motion dimensions at exactly 0, and the
+        centre misses it by up to half a bin on every step: on goal, 0.0024 rad of yaw a step, which the env
+        composes onto its target, so the wrist turns about 0.7 rad over a 300-step episode (docs/RESULTS.md
+        section 29).
     """
 
     mode: str = "continuous"
@@ -62,6 +67,7 @@ class PolicyConfig:
     temperature: float = 0.0
     top_k: int | None = None
     binarize_gripper: bool = False
+    exact_zero: bool = False
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -257,6 +263,11 @@ class RynnPolicy:
         hidden = self.model.hidden_states(prompts.ids, prompts.seg)  # (B, P, D)
         norm = self.model.continuous_actions(hidden, prompts.seg).float().clamp(-1, 1)  # (B, K, A)
         actions = self.tok.state_action.unnormalize("action", norm.cpu().numpy())
+        binned = list(self.model.config.head.binned_dims)
+        if self.config.exact_zero and binned:  # those dimensions come out as bin centres, as the discrete head's
+            sa = self.tok.state_action
+            bins = sa.bins_from_normalized(norm.cpu().numpy())
+            actions[..., binned] = sa.exact_zero("action", actions, bins)[..., binned]
         if mode == "continuous":
             self.last_decode_passes = 1
             return actions
@@ -268,7 +279,11 @@ class RynnPolicy:
     def _discrete_chunk(self, prompts: dec.PromptBatch, template: dec.Template) -> np.ndarray:
         """Raw actions (B, K, A) decoded by the discrete head."""
         ids = self.decode_action_ids(prompts, template)  # (B, K, A)
-        return self.builder.actions_from_ids(ids.cpu().numpy())[0]
+        actions, norm = self.builder.actions_from_ids(ids.cpu().numpy())
+        if self.config.exact_zero:
+            sa = self.tok.state_action
+            actions = sa.exact_zero("action", actions, sa.bins_from_normalized(norm))
+        return actions
 
     def _finish(self, actions: np.ndarray) -> np.ndarray:
         """Raw actions (B, K, A) as executed: the gripper snapped to -1/+1 when `binarize_gripper` is set."""

@@ -185,3 +185,24 @@ def test_policy_acts_in_a_real_env(checkpoint, mode):
         obs, *_ = env.step(action)
     assert policy.num_chunks_predicted == 2
     env.close()
+
+
+def test_exact_zero_decodes_the_discrete_heads_zero_bins_as_zero_and_nothing_else(checkpoint):
+    obs, _ = batch_obs(2)
+    policy = RynnPolicy.from_pretrained(checkpoint, mode="discrete", device="cpu", exact_zero=True)
+    sa, vocab = policy.tok.state_action, policy.tok.vocab
+    zero = sa.zero_bins("action")
+    local = np.random.default_rng(0).integers(0, sa.n_bins, size=(2, SPEC.chunk_size, 7))
+    at_zero = np.zeros_like(local, bool)
+    at_zero[:, ::2] = zero >= 0  # every other chunk step holds each dimension's zero bin, where it has one
+    local = np.where(at_zero, zero, local)
+    at_zero = local == zero  # (and wherever a random bin is the zero bin)
+    ids = torch.as_tensor(vocab.to_global("action", local))
+    policy.decode_action_ids = lambda prompts, template, decoding=None: ids  # what the head decoded
+    chunk = policy.predict_action_chunk(obs)
+    centres = sa.decode("action", local)
+    assert np.abs(centres[at_zero]).min() > 0  # the centres miss 0
+    np.testing.assert_array_equal(chunk[at_zero], 0.0)
+    np.testing.assert_allclose(chunk[~at_zero], centres[~at_zero], atol=1e-6)
+    policy.config.exact_zero = False
+    np.testing.assert_allclose(policy.predict_action_chunk(obs), centres, atol=1e-6)  # off: the centres

@@ -147,6 +147,20 @@ class StateActionTokenizer:
             raise ValueError(f"bin ids must lie in [0, {self.n_bins}), got values in [{bins.min()}, {bins.max()}]")
         return (-1.0 + (bins + 0.5) * self.bin_width).astype(np.float32)
 
+    def zero_bins(self, kind: str) -> np.ndarray:
+        """(D,) the local bin that holds the raw value 0 in each dimension, or -1 where there is none (0 outside the
+        fitted range, or a dimension kept as is). A bin decodes to its centre, which lies up to half a bin from 0."""
+        st = self._stats(kind)
+        keep = st.keep if st.keep.size else np.zeros(st.dim, bool)
+        inside = (st.low <= 0.0) & (0.0 <= st.high) & ~keep
+        return np.where(inside, self.bins_from_normalized(self.normalize(kind, np.zeros(st.dim), clip=False)), -1)
+
+    def exact_zero(self, kind: str, raw: np.ndarray, bins: np.ndarray) -> np.ndarray:
+        """Raw values (..., D) decoded from `bins` (..., D), with every value of a zero bin (`zero_bins`) set to
+        exactly 0: the experts' "no motion", which the bin's centre misses by up to half a bin on every step."""
+        zero = np.asarray(bins) == self.zero_bins(kind)
+        return np.where(zero, 0.0, raw).astype(np.float32)
+
     def encode(self, kind: str, x: np.ndarray) -> np.ndarray:
         """Raw values (..., D) -> local bin ids (..., D) int64."""
         return self.bins_from_normalized(self.normalize(kind, x))

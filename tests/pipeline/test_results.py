@@ -305,6 +305,49 @@ def test_the_bf16_rung_is_the_16k_run_with_bf16_autocast_and_more_steps():
     assert [a.replace("budget_16k", "bf16") for a in discrete] == argv["eval_small_dart_xyz_bf16_discrete"]
 
 
+def test_the_binned_yaw_rungs_change_only_the_heads_yaw():
+    """Section 29: the refit is section 23's refit of the same backbone with --binned-dims 5; the training is section
+    28's bf16 run at section 23's steps with model.head.binned_dims=[5]; both are evaluated, and picked between,
+    as their originals are."""
+    p = load_pipeline("recipes/ladder.yaml", ["out=runs/ladder_goal", "vars.suite=goal"])
+    argv = {s.name: [p.fill(a) for a in s.run] for s in p.stages if s.run}
+    assert sorted(set(argv["refit_small_dart_xyz_budget_16k_binyaw"]) ^ set(argv["refit_small_dart_xyz_budget_16k"])) == [
+        "--binned-dims", "5", "runs/ladder_goal/small_dart_xyz_budget_16k_binyaw",
+        "runs/ladder_goal/small_dart_xyz_budget_16k_refit"]
+    assert sorted(set(argv["train_small_dart_xyz_bf16_binyaw"]) ^ set(argv["train_small_dart_xyz_bf16"])) == [
+        "model.head.binned_dims=[5]", "name=small_dart_xyz_bf16", "name=small_dart_xyz_bf16_binyaw",
+        "train.steps=16000", "train.steps=20000"]
+    for new, old in [("eval_small_dart_xyz_budget_16k_binyaw_continuous", "eval_small_dart_xyz_budget_16k_refit_continuous"),
+                     ("select5_small_dart_xyz_budget_16k_binyaw_continuous",
+                      "select5_small_dart_xyz_budget_16k_refit_continuous"),
+                     ("eval_small_dart_xyz_budget_16k_binyaw_picked5", "eval_small_dart_xyz_budget_16k_refit_picked5")]:
+        assert [a.replace("_refit", "_binyaw") for a in argv[old]] == argv[new], new
+    pick = argv["pick_heads5_small_dart_xyz_budget_16k_binyaw"]  # the backbone's discrete head: its selection exists
+    assert pick[2] == argv["select5_small_dart_xyz_budget_16k_refit_discrete"][-1]
+    run = "small_dart_xyz_bf16_binyaw/checkpoints/last"
+    for mode in ("continuous", "discrete"):
+        old = argv[f"eval_small_dart_xyz_budget_16k_{mode}"]
+        assert [a.replace("small_dart_xyz_budget_16k/checkpoints/last", run).replace("budget_16k", "bf16_binyaw")
+                for a in old] == argv[f"eval_small_dart_xyz_bf16_binyaw_{mode}"], mode
+        swap = {"runs/ladder_goal/small_dart_xyz_bf16_refit": f"runs/ladder_goal/{run}",  # its joint heads
+                f"runs/ladder_goal/select5/small_dart_xyz_bf16_refit_{mode}":
+                    f"runs/ladder_goal/select5/small_dart_xyz_bf16_binyaw_{mode}"}
+        old = argv[f"select5_small_dart_xyz_bf16_refit_{mode}"]
+        assert [swap.get(a, a) for a in old] == argv[f"select5_small_dart_xyz_bf16_binyaw_{mode}"], mode
+    assert [a.replace("bf16_refit", "bf16_binyaw") for a in argv["pick_heads5_small_dart_xyz_bf16_refit"]] == argv[
+        "pick_heads5_small_dart_xyz_bf16_binyaw"]
+    picked = [f"runs/ladder_goal/{run}" if a == "runs/ladder_goal/small_dart_xyz_bf16_refit" else
+              a.replace("bf16_refit", "bf16_binyaw") for a in argv["eval_small_dart_xyz_bf16_refit_picked5"]]
+    assert picked == argv["eval_small_dart_xyz_bf16_binyaw_picked5"]
+    for run, mode in [("small_dart_xyz_budget_16k", "discrete"), ("small_dart_xyz_bf16_binyaw", "continuous"),
+                      ("small_dart_xyz_bf16_binyaw", "discrete")]:
+        plain = argv[f"eval_{run}_{mode}"]
+        cut = plain.index("--suite")
+        exact = [*plain[:cut], "--policy-option", "exact_zero=true", *plain[cut:]]
+        assert [a.replace(f"eval/{run}_{mode}", f"eval/{run}_{mode}_exact0") for a in exact] == argv[
+            f"eval_{run}_{mode}_exact0"], (run, mode)
+
+
 def test_the_ladder_runs_another_suite_in_a_folder_of_its_own():
     """Section 22: with `out=runs/ladder_object vars.suite=object` the 16k rung trains on the object suite's own
     demos, tokenizers and code caches, each written by a stage of the same recipe, and is evaluated on that suite."""

@@ -114,3 +114,28 @@ def test_a_missed_grasp_and_a_held_block_land_in_different_bins():
     assert 0 < tok.encode("state", tilt)[3] < tok.n_bins - 1
     plain = StateActionTokenizer.fit(states, actions, StateActionConfig(stats="minmax"))
     assert plain.encode("state", missed)[6] == 0 and plain.encode("state", tilt)[3] == plain.n_bins - 1
+
+
+def test_the_zero_bin_decodes_to_its_centre_off_zero_and_exactly_to_zero_when_asked():
+    """RESULTS section 29: the experts hold most motion dimensions at exactly 0; a bin's centre misses it."""
+    rng = np.random.default_rng(1)
+    actions = np.zeros((400, 7), np.float32)
+    actions[:40, :6] = rng.uniform(-1.2, 1.5, size=(40, 6))  # an asymmetric range, as goal's yaw (-1.26, 1.45)
+    actions[:, 5][40:60] = 2.0  # dimension 5's range ends above 0 ...
+    actions[:, 4] = rng.uniform(0.5, 1.0, size=400)  # ... and dimension 4 never holds 0 at all
+    actions[:, 6] = np.where(rng.random(400) < 0.5, -1.0, 1.0)
+    config = StateActionConfig(stats="minmax", action_keep_dims=(6,))
+    tok = StateActionTokenizer.fit(np.zeros((400, 8)), actions, config)
+    zero = tok.zero_bins("action")
+    assert zero[4] == -1 and zero[6] == -1  # no zero inside the range; the gripper is kept as is
+    bins = tok.encode("action", actions[100:110])  # rows of zeros in dimensions 0-3 and 5
+    assert (bins[:, [0, 1, 2, 3, 5]] == zero[[0, 1, 2, 3, 5]]).all()
+    centres = tok.decode("action", bins)
+    assert np.abs(centres[:, 5]).min() > 1e-4  # half a bin off, every step
+    snapped = tok.exact_zero("action", centres, bins)
+    assert (snapped[:, [0, 1, 2, 3, 5]] == 0.0).all()
+    np.testing.assert_array_equal(snapped[:, [4, 6]], centres[:, [4, 6]])  # no zero bin: left as decoded
+    other = tok.encode("action", actions[:40])
+    moved = other != zero
+    np.testing.assert_array_equal(tok.exact_zero("action", tok.decode("action", other), other)[moved],
+                                  tok.decode("action", other)[moved])  # every other bin keeps its centre

@@ -58,6 +58,7 @@ class RynnConfig(_InferenceOnly, PreTrainedConfig):
     temperature: float = 0.0
     top_k: int | None = None
     binarize_gripper: bool = False
+    exact_zero: bool = False  # decode the action bin that holds 0 as exactly 0 (rynn.policy.PolicyConfig)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -68,7 +69,8 @@ class RynnConfig(_InferenceOnly, PreTrainedConfig):
         from rynn.policy import PolicyConfig
 
         return PolicyConfig(mode=self.mode, n_action_steps=self.n_action_steps, decoding=self.decoding,
-                            temperature=self.temperature, top_k=self.top_k, binarize_gripper=self.binarize_gripper)
+                            temperature=self.temperature, top_k=self.top_k, binarize_gripper=self.binarize_gripper,
+                            exact_zero=self.exact_zero)
 
 
 @PreTrainedConfig.register_subclass(EXPERT_TYPE)
