@@ -264,10 +264,8 @@ class RynnPolicy:
         norm = self.model.continuous_actions(hidden, prompts.seg).float().clamp(-1, 1)  # (B, K, A)
         actions = self.tok.state_action.unnormalize("action", norm.cpu().numpy())
         binned = list(self.model.config.head.binned_dims)
-        if self.config.exact_zero and binned:  # those dimensions come out as bin centres, as the discrete head's
-            sa = self.tok.state_action
-            bins = sa.bins_from_normalized(norm.cpu().numpy())
-            actions[..., binned] = sa.exact_zero("action", actions, bins)[..., binned]
+        if binned:  # those dimensions come out as bin centres, as the discrete head's
+            actions[..., binned] = self._exact_zero(actions, norm.cpu().numpy())[..., binned]
         if mode == "continuous":
             self.last_decode_passes = 1
             return actions
@@ -279,11 +277,14 @@ class RynnPolicy:
     def _discrete_chunk(self, prompts: dec.PromptBatch, template: dec.Template) -> np.ndarray:
         """Raw actions (B, K, A) decoded by the discrete head."""
         ids = self.decode_action_ids(prompts, template)  # (B, K, A)
-        actions, norm = self.builder.actions_from_ids(ids.cpu().numpy())
-        if self.config.exact_zero:
-            sa = self.tok.state_action
-            actions = sa.exact_zero("action", actions, sa.bins_from_normalized(norm))
-        return actions
+        return self._exact_zero(*self.builder.actions_from_ids(ids.cpu().numpy()))
+
+    def _exact_zero(self, actions: np.ndarray, norm: np.ndarray) -> np.ndarray:
+        """Raw actions decoded from bin centres `norm` (normalised), their zero bins exactly 0 when `exact_zero`."""
+        if not self.config.exact_zero:
+            return actions
+        sa = self.tok.state_action
+        return sa.exact_zero("action", actions, sa.bins_from_normalized(norm))
 
     def _finish(self, actions: np.ndarray) -> np.ndarray:
         """Raw actions (B, K, A) as executed: the gripper snapped to -1/+1 when `binarize_gripper` is set."""

@@ -206,3 +206,20 @@ def test_exact_zero_decodes_the_discrete_heads_zero_bins_as_zero_and_nothing_els
     np.testing.assert_allclose(chunk[~at_zero], centres[~at_zero], atol=1e-6)
     policy.config.exact_zero = False
     np.testing.assert_allclose(policy.predict_action_chunk(obs), centres, atol=1e-6)  # off: the centres
+
+
+def test_exact_zero_reaches_the_continuous_heads_binned_dimensions_only(checkpoint):
+    obs, _ = batch_obs(2)
+    policy = RynnPolicy.from_pretrained(checkpoint, mode="continuous", device="cpu", exact_zero=True)
+    sa = policy.tok.state_action
+    zero = sa.zero_bins("action")
+    centres = torch.as_tensor(sa.normalized_from_bins(np.broadcast_to(zero.clip(0), (2, SPEC.chunk_size, 7))).copy())
+    policy.model.continuous_actions = lambda hidden, seg: centres  # every dimension at its zero bin's centre
+    policy.model.config.head.binned_dims = (5,)  # as if the head classified the yaw (model.head.binned_dims)
+    try:
+        chunk = policy.predict_action_chunk(obs)
+    finally:
+        policy.model.config.head.binned_dims = ()
+    assert (chunk[..., 5] == 0.0).all()  # the binned yaw: exactly 0
+    regressed = [d for d in range(6) if d != 5 and zero[d] >= 0]
+    assert (chunk[..., regressed] != 0.0).all()  # regressed values are left alone, even at a bin's centre
