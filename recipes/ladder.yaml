@@ -770,6 +770,21 @@ stages:
           --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state,
           "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/{run}_{mode}_exact0"]
     outputs: ["{out}/eval/{run}_{mode}_exact0/results.json"]
+  # Section 30, how a chunk is executed: section 23's heads re-planning after every step (n_action_steps=1), and
+  # with ACT's temporal ensembling (a chunk every step, each step's action the weighted mean of every chunk's
+  # prediction for it, ACT's coefficient 0.01; docs/INFERENCE.md), against the whole K = 5 chunk open loop
+  # (eval_small_dart_xyz_budget_16k_{continuous,discrete}). Last, as above:
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_16k_continuous_te,\
+  #       eval_small_dart_xyz_budget_16k_discrete_te,eval_small_dart_xyz_budget_16k_continuous_replan1,\
+  #       eval_small_dart_xyz_budget_16k_discrete_replan1 out=runs/ladder_goal vars.suite=goal
+  - name: "eval_small_dart_xyz_budget_16k_{mode}_{lever}"
+    foreach: [{mode: [continuous, discrete], lever: [te], option: ["temporal_ensemble=0.01"]},
+              {mode: [continuous, discrete], lever: [replan1], option: ["n_action_steps=1"]}]
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_16k/checkpoints/last", --mode, "{mode}",
+          --policy-option, "{option}", --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}",
+          --first-init-state, "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}",
+          --out, "{out}/eval/small_dart_xyz_budget_16k_{mode}_{lever}"]
+    outputs: ["{out}/eval/small_dart_xyz_budget_16k_{mode}_{lever}/results.json"]
   - name: results
     builtin: results
     args:

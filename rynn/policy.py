@@ -57,6 +57,10 @@ class PolicyConfig:
         centre misses it by up to half a bin on every step: on goal, 0.0024 rad of yaw a step, which the env
         composes onto its target, so the wrist turns about 0.7 rad over a 300-step episode (docs/RESULTS.md
         section 29).
+    temporal_ensemble: ACT's temporal ensembling (Zhao et al. 2023, Algorithm 2; LeRobot's ACTTemporalEnsembler):
+        a fresh chunk every step, and the executed action the weighted mean of every chunk's prediction for this
+        step, weights exp(-coeff * i) with i = 0 the oldest (ACT uses 0.01). None (default) executes chunks as
+        `n_action_steps` says. It re-plans every step, so `n_action_steps` must be unset or 1.
     """
 
     mode: str = "continuous"
@@ -68,6 +72,7 @@ class PolicyConfig:
     top_k: int | None = None
     binarize_gripper: bool = False
     exact_zero: bool = False
+    temporal_ensemble: float | None = None
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -78,6 +83,9 @@ class PolicyConfig:
             raise ValueError(f"policy decoding must be one of {DECODINGS}, got {self.decoding!r}")
         if self.n_action_steps is not None and self.n_action_steps < 1:
             raise ValueError(f"n_action_steps must be >= 1 or None (whole chunk), got {self.n_action_steps}")
+        if self.temporal_ensemble is not None and (self.n_action_steps or 1) != 1:
+            raise ValueError(f"temporal_ensemble re-plans every step, so n_action_steps must be unset or 1, got "
+                             f"{self.n_action_steps}")
         if self.temperature < 0:
             raise ValueError(f"temperature must be >= 0, got {self.temperature}")
         if self.top_k is not None and self.top_k < 1:
@@ -183,6 +191,11 @@ class RynnPolicy:
         self._history = FrameHistory(self.builder.config.history, self._encode)
         self._queue: deque[np.ndarray] = deque()
         self._batch: int | None = None
+        self._ensembler = None
+        if self.config.temporal_ensemble is not None:
+            from lerobot.policies.act.modeling_act import ACTTemporalEnsembler
+
+            self._ensembler = ACTTemporalEnsembler(float(self.config.temporal_ensemble), self.chunk_size)
 
     def seed(self, seed: int) -> None:
         """Seed the sampler (only used when temperature > 0)."""
@@ -195,6 +208,10 @@ class RynnPolicy:
     def select_action(self, observation: dict[str, Any]) -> np.ndarray:
         """The next action (7,) (or (B, 7) for a batched observation), re-planning when the queue is empty."""
         obs = self._observe(observation)
+        if self._ensembler is not None:  # a chunk every step, averaged with the earlier chunks' predictions
+            action = self._ensembler.update(torch.from_numpy(self._predict(obs))).numpy()  # (B, A)
+            action = self._finish(action)  # an averaged snapped gripper is snapped again
+            return action if obs.batched else action[0]
         if not self._queue:
             chunk = self._predict(obs)  # (B, K, A)
             n = self.config.n_action_steps or self.chunk_size

@@ -223,3 +223,31 @@ def test_exact_zero_reaches_the_continuous_heads_binned_dimensions_only(checkpoi
     assert (chunk[..., 5] == 0.0).all()  # the binned yaw: exactly 0
     regressed = [d for d in range(6) if d != 5 and zero[d] >= 0]
     assert (chunk[..., regressed] != 0.0).all()  # regressed values are left alone, even at a bin's centre
+
+
+def test_temporal_ensemble_averages_every_chunks_prediction_for_the_step_oldest_weighed_most(checkpoint):
+    coeff, steps, k = 0.5, SPEC.chunk_size + 3, SPEC.chunk_size
+    chunks = np.random.default_rng(1).uniform(-1, 1, size=(steps, 2, k, 7)).astype(np.float32)
+    policy = RynnPolicy.from_pretrained(checkpoint, device="cpu", temporal_ensemble=coeff)
+    calls = iter(chunks)
+    policy._predict = lambda obs: next(calls)  # the chunk predicted at each step
+    obs, _ = batch_obs(2)
+    for t in range(steps):
+        preds = [chunks[s][:, t - s] for s in range(max(0, t - k + 1), t + 1)]  # oldest first
+        w = np.exp(-coeff * np.arange(len(preds)))
+        expected = sum(wi * p for wi, p in zip(w, preds)) / w.sum()
+        np.testing.assert_allclose(policy.select_action(obs), expected, atol=1e-5)
+    policy.reset()  # a new episode forgets the earlier chunks
+    policy._predict = lambda obs: chunks[0]
+    np.testing.assert_allclose(policy.select_action(obs), chunks[0][:, 0], atol=1e-6)
+
+
+def test_temporal_ensemble_snaps_the_averaged_gripper_and_replans_every_step(checkpoint):
+    policy = RynnPolicy.from_pretrained(checkpoint, device="cpu", temporal_ensemble=0.01, binarize_gripper=True)
+    obs = fake_observation(SPEC)
+    actions = [policy.select_action(obs) for _ in range(3)]
+    assert policy.num_chunks_predicted == 3
+    assert all(a.shape == (7,) and a[-1] in (-1.0, 1.0) for a in actions)
+    with pytest.raises(ValueError, match="temporal_ensemble re-plans every step.*got 2"):
+        PolicyConfig(temporal_ensemble=0.01, n_action_steps=2)
+    PolicyConfig(temporal_ensemble=0.01, n_action_steps=1)  # the same thing said twice is fine

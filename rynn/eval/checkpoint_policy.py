@@ -3,8 +3,8 @@
 The loader accepts a RynnModel folder (config.json + model.safetensors, e.g. `runs/tiny/checkpoints/last`) or a run
 folder (its latest checkpoint) and returns a picklable factory. Each worker process loads the model once and
 shares it between the policies it builds (one per task). Options: every PolicyConfig field (mode, discrete_dims,
-task_modes, n_action_steps, decoding, temperature, top_k, binarize_gripper, exact_zero), device, and threads (torch
-intra-op threads; default 1 inside a worker process).
+task_modes, n_action_steps, decoding, temperature, top_k, binarize_gripper, exact_zero,
+temporal_ensemble), device, and threads (torch intra-op threads; default 1 inside a worker process).
 """
 
 from __future__ import annotations

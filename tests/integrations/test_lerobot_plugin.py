@@ -41,6 +41,17 @@ def test_env_config_errors_name_the_bad_value():
         RynnEnvConfig(perturb=["wobble"])
 
 
+def test_the_policy_config_passes_rynns_inference_options_through():
+    from rynn.integrations.lerobot.configuration_rynn import RynnConfig
+
+    options = {"mode": "discrete", "n_action_steps": 1, "decoding": "sequential", "temperature": 0.5, "top_k": 3,
+               "binarize_gripper": True, "exact_zero": True, "temporal_ensemble": 0.01}
+    pc = RynnConfig(device="cpu", **options).policy_config()
+    assert {k: getattr(pc, k) for k in options} == options
+    with pytest.raises(ValueError, match="n_action_steps must be unset or 1"):
+        RynnConfig(device="cpu", n_action_steps=2, temporal_ensemble=0.01)
+
+
 def test_create_envs_gives_lerobots_observation_keys_and_init_states():
     from lerobot.envs.factory import make_env
     from lerobot.envs.utils import env_to_policy_features, preprocess_observation

@@ -348,6 +348,23 @@ def test_the_binned_yaw_rungs_change_only_the_heads_yaw():
             f"eval_{run}_{mode}_exact0"], (run, mode)
 
 
+def test_the_execution_rungs_change_only_how_a_chunk_is_executed():
+    """Section 30: section 23's heads on the same held-out episodes, re-planning every step or temporally
+    ensembled; nothing else differs from their open-loop evaluations."""
+    p = load_pipeline("recipes/ladder.yaml", ["out=runs/ladder_goal", "vars.suite=goal"])
+    argv = {s.name: [p.fill(a) for a in s.run] for s in p.stages if s.run}
+    names = [s.name for s in p.stages]
+    for mode in ("continuous", "discrete"):
+        plain = argv[f"eval_small_dart_xyz_budget_16k_{mode}"]
+        cut = plain.index("--suite")
+        for lever, option in [("te", "temporal_ensemble=0.01"), ("replan1", "n_action_steps=1")]:
+            name = f"eval_small_dart_xyz_budget_16k_{mode}_{lever}"
+            changed = [*plain[:cut], "--policy-option", option, *plain[cut:]]
+            assert [a.replace(f"16k_{mode}", f"16k_{mode}_{lever}") for a in changed] == argv[name], name
+            # appended after section 29's last stage, so no finished stage goes stale
+            assert names.index(name) > names.index("eval_small_dart_xyz_bf16_binyaw_discrete_exact0"), name
+
+
 def test_the_ladder_runs_another_suite_in_a_folder_of_its_own():
     """Section 22: with `out=runs/ladder_object vars.suite=object` the 16k rung trains on the object suite's own
     demos, tokenizers and code caches, each written by a stage of the same recipe, and is evaluated on that suite."""

@@ -59,6 +59,7 @@ class RynnConfig(_InferenceOnly, PreTrainedConfig):
     top_k: int | None = None
     binarize_gripper: bool = False
     exact_zero: bool = False  # decode the action bin that holds 0 as exactly 0 (rynn.policy.PolicyConfig)
+    temporal_ensemble: float | None = None  # ACT's temporal ensembling coefficient (rynn.policy.PolicyConfig)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -70,7 +71,7 @@ class RynnConfig(_InferenceOnly, PreTrainedConfig):
 
         return PolicyConfig(mode=self.mode, n_action_steps=self.n_action_steps, decoding=self.decoding,
                             temperature=self.temperature, top_k=self.top_k, binarize_gripper=self.binarize_gripper,
-                            exact_zero=self.exact_zero)
+                            exact_zero=self.exact_zero, temporal_ensemble=self.temporal_ensemble)
 
 
 @PreTrainedConfig.register_subclass(EXPERT_TYPE)

@@ -58,7 +58,8 @@ class RynnPolicy(PreTrainedPolicy):
         pc = config.policy_config()
         self.agent = Agent.from_pretrained(
             checkpoint, mode=pc.mode, device=config.device, n_action_steps=pc.n_action_steps, decoding=pc.decoding,
-            temperature=pc.temperature, top_k=pc.top_k, binarize_gripper=pc.binarize_gripper, exact_zero=pc.exact_zero)
+            temperature=pc.temperature, top_k=pc.top_k, binarize_gripper=pc.binarize_gripper, exact_zero=pc.exact_zero,
+            temporal_ensemble=pc.temporal_ensemble)
         self.checkpoint = checkpoint
         self.model = self.agent.model  # a submodule, so .to() / .eval() / .parameters() reach it
 
