@@ -773,13 +773,17 @@ stages:
   # Section 30, how a chunk is executed: section 23's heads re-planning after every step (n_action_steps=1), and
   # with ACT's temporal ensembling (a chunk every step, each step's action the weighted mean of every chunk's
   # prediction for it, ACT's coefficient 0.01; docs/INFERENCE.md), against the whole K = 5 chunk open loop
-  # (eval_small_dart_xyz_budget_16k_{continuous,discrete}). Last, as above:
+  # (eval_small_dart_xyz_budget_16k_{continuous,discrete}); and the discrete head sampling its bins at
+  # temperature 1 instead of taking the likeliest (every failure is the step limit: a greedy policy that hovers
+  # hovers the same way every step). Last, as above:
   #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_16k_continuous_te,\
   #       eval_small_dart_xyz_budget_16k_discrete_te,eval_small_dart_xyz_budget_16k_continuous_replan1,\
-  #       eval_small_dart_xyz_budget_16k_discrete_replan1 out=runs/ladder_goal vars.suite=goal
+  #       eval_small_dart_xyz_budget_16k_discrete_replan1,eval_small_dart_xyz_budget_16k_discrete_sample \
+  #       out=runs/ladder_goal vars.suite=goal
   - name: "eval_small_dart_xyz_budget_16k_{mode}_{lever}"
     foreach: [{mode: [continuous, discrete], lever: [te], option: ["temporal_ensemble=0.01"]},
-              {mode: [continuous, discrete], lever: [replan1], option: ["n_action_steps=1"]}]
+              {mode: [continuous, discrete], lever: [replan1], option: ["n_action_steps=1"]},
+              {mode: [discrete], lever: [sample], option: ["temperature=1.0"]}]
     run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_16k/checkpoints/last", --mode, "{mode}",
           --policy-option, "{option}", --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}",
           --first-init-state, "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}",

@@ -349,20 +349,21 @@ def test_the_binned_yaw_rungs_change_only_the_heads_yaw():
 
 
 def test_the_execution_rungs_change_only_how_a_chunk_is_executed():
-    """Section 30: section 23's heads on the same held-out episodes, re-planning every step or temporally
-    ensembled; nothing else differs from their open-loop evaluations."""
+    """Section 30: section 23's heads on the same held-out episodes, re-planning every step, temporally ensembled
+    or sampling their bins; nothing else differs from their open-loop evaluations."""
     p = load_pipeline("recipes/ladder.yaml", ["out=runs/ladder_goal", "vars.suite=goal"])
     argv = {s.name: [p.fill(a) for a in s.run] for s in p.stages if s.run}
     names = [s.name for s in p.stages]
-    for mode in ("continuous", "discrete"):
+    rungs = [(mode, lever, option) for mode in ("continuous", "discrete")
+             for lever, option in [("te", "temporal_ensemble=0.01"), ("replan1", "n_action_steps=1")]]
+    for mode, lever, option in [*rungs, ("discrete", "sample", "temperature=1.0")]:
         plain = argv[f"eval_small_dart_xyz_budget_16k_{mode}"]
         cut = plain.index("--suite")
-        for lever, option in [("te", "temporal_ensemble=0.01"), ("replan1", "n_action_steps=1")]:
-            name = f"eval_small_dart_xyz_budget_16k_{mode}_{lever}"
-            changed = [*plain[:cut], "--policy-option", option, *plain[cut:]]
-            assert [a.replace(f"16k_{mode}", f"16k_{mode}_{lever}") for a in changed] == argv[name], name
-            # appended after section 29's last stage, so no finished stage goes stale
-            assert names.index(name) > names.index("eval_small_dart_xyz_bf16_binyaw_discrete_exact0"), name
+        name = f"eval_small_dart_xyz_budget_16k_{mode}_{lever}"
+        changed = [*plain[:cut], "--policy-option", option, *plain[cut:]]
+        assert [a.replace(f"16k_{mode}", f"16k_{mode}_{lever}") for a in changed] == argv[name], name
+        # appended after section 29's last stage, so no finished stage goes stale
+        assert names.index(name) > names.index("eval_small_dart_xyz_bf16_binyaw_discrete_exact0"), name
 
 
 def test_the_ladder_runs_another_suite_in_a_folder_of_its_own():
