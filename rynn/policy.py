@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +44,9 @@ class PolicyConfig:
     task_modes: a mode per instruction ({instruction: mode}, or the path of a JSON file holding one, as
         `rynn-pick-heads` writes); an instruction it does not list uses `mode`. The heads of one backbone solve
         different tasks (docs/RESULTS.md section 23), so a choice made on other episodes can take each task's best.
+        A value may also be a mapping, {"mode": mode, option: value, ...}, of this config's other options
+        (`TASK_OPTIONS`) for that instruction's episodes, such as `temporal_ensemble` for the regression head
+        alone (docs/RESULTS.md section 31).
     n_action_steps: actions executed from each chunk before re-planning; None executes the whole chunk open loop.
     decoding: discrete decoding, `parallel` (A passes per chunk, KV cache), `sequential` (K * A one-token passes with
         the KV cache) or `uncached` (K * A full-sequence forwards, the reference); the last two are for comparison.
@@ -91,17 +94,40 @@ class PolicyConfig:
         if self.top_k is not None and self.top_k < 1:
             raise ValueError(f"top_k must be >= 1 or None, got {self.top_k}")
 
+        for instruction in self.task_modes or {}:
+            try:
+                self.for_task(instruction)  # every instruction's options are checked as this config's are
+            except ValueError as err:
+                raise ValueError(f"task_modes[{instruction!r}]: {err}") from None
+
     @property
     def modes(self) -> set[str]:
         """Every mode this policy may act in."""
-        return {self.mode, *(self.task_modes or {}).values()}
+        return {self.mode, *(self.mode_of(t) for t in self.task_modes or {})}
 
     def mode_of(self, instruction: str) -> str:
         """The mode an instruction is acted on in."""
-        return (self.task_modes or {}).get(instruction, self.mode)
+        return self.for_task(instruction).mode
+
+    def for_task(self, instruction: str | None) -> PolicyConfig:
+        """The config an instruction's episodes act under: this one, with its `task_modes` entry applied (None: an
+        instruction it does not list)."""
+        entry = (self.task_modes or {}).get(instruction, self.mode) if instruction is not None else self.mode
+        options = {"mode": entry} if isinstance(entry, str) else dict(entry)
+        return replace(self, task_modes=None, **options)  # not cached: the config stays a plain, mutable record
+
+    def for_tasks(self, instructions: Sequence[str]) -> PolicyConfig:
+        """The config a batch of environments acts under; they may differ in their mode alone (each row's own)."""
+        first, *rest = (self.for_task(t) for t in dict.fromkeys(instructions))
+        for other in rest:
+            if replace(other, mode=first.mode) != first:
+                raise ObservationError(f"the environments of one batch must share their policy options besides the "
+                                       f"mode; got {first} and {other} (task_modes)")
+        return first
 
 
 TASK_MODES_KEY = "task_modes"  # a file's {instruction: mode} sits under this key (rynn.eval.pick_heads writes more)
+TASK_OPTIONS = tuple(f.name for f in fields(PolicyConfig) if f.name != "task_modes")  # a task_modes entry may set
 
 
 def read_task_modes(value: Mapping[str, str] | str | Path | None) -> dict[str, str] | None:
@@ -119,10 +145,18 @@ def read_task_modes(value: Mapping[str, str] | str | Path | None) -> dict[str, s
             value = value[TASK_MODES_KEY]
     if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
         raise ValueError(f"task_modes must map instructions (str) to modes, got {value!r}")
-    bad = {k: v for k, v in value.items() if v not in MODES}
-    if bad:
-        raise ValueError(f"task_modes: every mode must be one of {MODES}, got {bad}")
-    return dict(value)
+    out: dict[str, str | dict[str, Any]] = {}
+    for instruction, entry in value.items():
+        if isinstance(entry, Mapping):
+            unknown = sorted(set(entry) - set(TASK_OPTIONS))
+            if unknown or "mode" not in entry:
+                raise ValueError(f"task_modes[{instruction!r}]: a mapping needs a 'mode' and may set only "
+                                 f"{TASK_OPTIONS}; got {dict(entry)!r}")
+            entry = dict(entry)
+        if (entry["mode"] if isinstance(entry, dict) else entry) not in MODES:
+            raise ValueError(f"task_modes: every mode must be one of {MODES}, got {instruction!r}: {entry!r}")
+        out[instruction] = entry
+    return out
 
 
 class FrameHistory:
@@ -169,9 +203,10 @@ class RynnPolicy:
             raise ValueError(f"mode {sorted(self.config.modes - {'discrete'})[0]!r} needs a checkpoint with a "
                              "continuous head (config.head.enabled)")
         self.builder = SampleBuilder(tokenizers, sample_config)
-        if (self.config.n_action_steps or 0) > sample_config.chunk:
-            raise ValueError(f"n_action_steps ({self.config.n_action_steps}) exceeds the chunk size K "
-                             f"({sample_config.chunk}) of this checkpoint")
+        steps = max((self.config.for_task(t).n_action_steps or 0) for t in [*(self.config.task_modes or {}), None])
+        if steps > sample_config.chunk:
+            raise ValueError(f"n_action_steps ({steps}) exceeds the chunk size K ({sample_config.chunk}) of this "
+                             "checkpoint")
         self.num_chunks_predicted = 0  # read by the evaluation harness (rynn.eval.policies.CHUNK_COUNTER_ATTR)
         self.last_decode_passes = 0
         self._generator = torch.Generator(device=self.device)
@@ -191,11 +226,8 @@ class RynnPolicy:
         self._history = FrameHistory(self.builder.config.history, self._encode)
         self._queue: deque[np.ndarray] = deque()
         self._batch: int | None = None
-        self._ensembler = None
-        if self.config.temporal_ensemble is not None:
-            from lerobot.policies.act.modeling_act import ACTTemporalEnsembler
-
-            self._ensembler = ACTTemporalEnsembler(float(self.config.temporal_ensemble), self.chunk_size)
+        self._ensembler = None  # built at an episode's first step, when its instruction says whether it ensembles
+        self._active = self.config.for_task(None)  # the options of the observed instructions (config.for_tasks)
 
     def seed(self, seed: int) -> None:
         """Seed the sampler (only used when temperature > 0)."""
@@ -208,13 +240,17 @@ class RynnPolicy:
     def select_action(self, observation: dict[str, Any]) -> np.ndarray:
         """The next action (7,) (or (B, 7) for a batched observation), re-planning when the queue is empty."""
         obs = self._observe(observation)
-        if self._ensembler is not None:  # a chunk every step, averaged with the earlier chunks' predictions
+        if self._active.temporal_ensemble is not None and self._ensembler is None:
+            from lerobot.policies.act.modeling_act import ACTTemporalEnsembler
+
+            self._ensembler = ACTTemporalEnsembler(float(self._active.temporal_ensemble), self.chunk_size)
+        if self._active.temporal_ensemble is not None:  # a chunk every step, averaged with earlier chunks' predictions
             action = self._ensembler.update(torch.from_numpy(self._predict(obs))).numpy()  # (B, A)
             action = self._finish(action)  # an averaged snapped gripper is snapped again
             return action if obs.batched else action[0]
         if not self._queue:
             chunk = self._predict(obs)  # (B, K, A)
-            n = self.config.n_action_steps or self.chunk_size
+            n = self._active.n_action_steps or self.chunk_size
             self._queue.extend(chunk[:, i] for i in range(n))
         action = self._queue.popleft()  # (B, A)
         return action if obs.batched else action[0]
@@ -244,6 +280,7 @@ class RynnPolicy:
             raise ObservationError(f"observation batch size changed from {self._batch} to {obs.batch_size} without "
                                    "reset()")
         self._batch = obs.batch_size
+        self._active = self.config.for_tasks(obs.tasks)
         self._history.push({v: self.tok.vq.resize(images) for v, images in obs.images.items()})  # (B, S, S, 3)
         return obs
 
@@ -286,7 +323,7 @@ class RynnPolicy:
         if mode == "continuous":
             self.last_decode_passes = 1
             return actions
-        dims = list(self.config.discrete_dims)
+        dims = list(self._active.discrete_dims)
         actions[..., dims] = self._discrete_chunk(prompts, template)[..., dims]
         self.last_decode_passes += 1  # the discrete decoding's passes and the continuous head's one
         return actions
@@ -298,14 +335,14 @@ class RynnPolicy:
 
     def _exact_zero(self, actions: np.ndarray, norm: np.ndarray) -> np.ndarray:
         """Raw actions decoded from bin centres `norm` (normalised), their zero bins exactly 0 when `exact_zero`."""
-        if not self.config.exact_zero:
+        if not self._active.exact_zero:
             return actions
         sa = self.tok.state_action
         return sa.exact_zero("action", actions, sa.bins_from_normalized(norm))
 
     def _finish(self, actions: np.ndarray) -> np.ndarray:
         """Raw actions (B, K, A) as executed: the gripper snapped to -1/+1 when `binarize_gripper` is set."""
-        if self.config.binarize_gripper:
+        if self._active.binarize_gripper:
             actions = actions.copy()
             actions[..., GRIPPER] = np.where(actions[..., GRIPPER] >= 0.0, GRIPPER_CLOSED, GRIPPER_OPEN)
         return actions
@@ -313,8 +350,9 @@ class RynnPolicy:
     def decode_action_ids(self, prompts: dec.PromptBatch, template: dec.Template,
                           decoding: str | None = None) -> torch.Tensor:
         """Discrete action ids (B, K, A) by `decoding` (default: the config's), counting passes."""
-        sampler = dec.action_sampler(self.tok.vocab, self.config.temperature, self.config.top_k, self._generator)
-        decoding = decoding or self.config.decoding
+        cfg = self._active
+        sampler = dec.action_sampler(self.tok.vocab, cfg.temperature, cfg.top_k, self._generator)
+        decoding = decoding or cfg.decoding
         if decoding == "auto":
             decoding = "parallel" if self.model.config.action_attention else "sequential"
         decoders = {"parallel": dec.decode_actions_parallel, "sequential": dec.decode_actions_sequential,

@@ -102,6 +102,6 @@ def test_eval_renders_at_the_checkpoints_size_and_refuses_another(checkpoint, tm
 def test_temporal_ensemble_reaches_the_policy_as_a_loader_option(checkpoint):
     factory = resolve_policy(str(checkpoint), {"device": "cpu", "temporal_ensemble": 0.01})
     policy = factory(None)
-    assert policy.config.temporal_ensemble == 0.01 and policy._ensembler is not None
+    assert policy.config.temporal_ensemble == 0.01  # test_policy.py runs the ensembling itself
     with pytest.raises(ValueError, match="n_action_steps must be unset or 1, got 5"):
         resolve_policy(str(checkpoint), {"device": "cpu", "temporal_ensemble": 0.01, "n_action_steps": 5})

@@ -96,6 +96,38 @@ def test_task_modes_act_on_each_instruction_in_its_own_mode(checkpoint):
     assert every.last_decode_passes == 1  # one mode for the whole batch: one head ran
 
 
+def test_a_task_modes_entry_may_set_that_instructions_other_options(checkpoint):
+    """{instruction: {"mode": ..., option: value}}: that instruction's episodes act exactly as a policy built with
+    those options, the others as the plain config; a batch may not mix options besides the mode."""
+    one, _ = batch_obs(1)
+    instruction = one[TASK][0]
+    routed = RynnPolicy.from_pretrained(checkpoint, mode="discrete", device="cpu", task_modes={
+        instruction: {"mode": "continuous", "temporal_ensemble": 0.01, "binarize_gripper": True}})
+    alone = RynnPolicy.from_pretrained(checkpoint, mode="continuous", device="cpu", temporal_ensemble=0.01,
+                                       binarize_gripper=True)
+    steps = [fake_observation(SPEC, seed=s) | {TASK: instruction} for s in range(3)]
+    for obs in steps:  # ensembled: a chunk every step, as the policy built with the option
+        np.testing.assert_allclose(routed.select_action(obs), alone.select_action(obs), atol=1e-6)
+    assert routed.num_chunks_predicted == 3
+    plain = RynnPolicy.from_pretrained(checkpoint, mode="discrete", device="cpu")
+    for policy in (routed, plain):
+        policy.reset()
+    other = [obs | {TASK: instruction + " again"} for obs in steps]  # an instruction it does not list
+    for obs in other:
+        np.testing.assert_allclose(routed.select_action(obs), plain.select_action(obs), atol=1e-6)
+    assert routed.num_chunks_predicted == 3 + 1  # the plain config executes its chunk open loop
+    mixed, _ = batch_obs(2)
+    both = RynnPolicy.from_pretrained(checkpoint, device="cpu", task_modes={
+        mixed[TASK][0]: {"mode": "continuous", "temporal_ensemble": 0.01}})
+    with pytest.raises(ObservationError, match="must share their policy options besides the mode"):
+        both.select_action(mixed)
+    with pytest.raises(ValueError, match=r"task_modes\['a'\]: temporal_ensemble re-plans every step"):
+        PolicyConfig(task_modes={"a": {"mode": "continuous", "temporal_ensemble": 0.01, "n_action_steps": 2}})
+    with pytest.raises(ValueError, match="a mapping needs a 'mode' and may set only"):
+        PolicyConfig(task_modes={"a": {"mode": "continuous", "tempo": 1}})
+    assert PolicyConfig(task_modes={"a": {"mode": "discrete"}}).modes == {"continuous", "discrete"}
+
+
 def test_history_changes_the_prediction(checkpoint):
     """M = 2 frames: the second call sees (frame 0, frame 1), not (frame 1, frame 1)."""
     policy = RynnPolicy.from_pretrained(checkpoint, device="cpu")

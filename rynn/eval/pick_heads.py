@@ -4,7 +4,9 @@ The continuous and the discrete head of one backbone solve different tasks (docs
 mode gets both heads' strengths. Given one rynn-eval results.json per mode, of the same checkpoint on the same
 episodes (init states the reported evaluation does not use, such as training init states), this picks each task's
 mode with the most successes (a tie goes to the mode listed first) and writes `{instruction: mode}` for the
-policy's `task_modes`, every paraphrase of an instruction included:
+policy's `task_modes`, every paraphrase of an instruction included. A candidate may also carry other policy options
+(`rynn.policy.TASK_OPTIONS`, such as `temporal_ensemble` for the regression head alone: docs/RESULTS.md section
+31); its tasks then get `{"mode": mode, option: value}`, which the policy applies to those episodes only:
 
     picked = pick_heads(["runs/x/eval/select_continuous", "runs/x/eval/select_discrete"])
     write_picked(picked, "runs/x/picked_heads.json")
@@ -18,25 +20,29 @@ from pathlib import Path
 from typing import Any
 
 from rynn.eval.results_file import EvalResults, write_json
-from rynn.policy import MODES, TASK_MODES_KEY
+from rynn.policy import MODES, TASK_MODES_KEY, TASK_OPTIONS
 
-ALLOWED_OPTIONS = ("mode", "device", "threads")  # a candidate may differ from its fellows by its mode alone
+RUN_OPTIONS = ("device", "threads")  # where a candidate ran, not how it acts: they are not carried into the pick
 
 
-def _candidate(path: str | Path) -> tuple[str, EvalResults]:
-    """(mode, results) of one results.json; a ValueError names the file when it is not a plain one-mode run."""
+def _candidate(path: str | Path) -> tuple[str, str | dict[str, Any], EvalResults]:
+    """(label, task_modes entry, results) of one results.json: the entry is the mode, or {"mode": mode, option:
+    value} when the run set other policy options; a ValueError names the file when they cannot go per task."""
     results = EvalResults.load(path)
-    options = dict(results.config.get("policy_options") or {})
-    extra = sorted(set(options) - set(ALLOWED_OPTIONS))
-    if extra:
-        raise ValueError(f"{path}: its policy options {extra} would be lost in a mode per task; evaluate each "
-                         f"candidate with --mode alone (one of {MODES})")
-    mode = options.get("mode", "continuous")
+    options = {k: v for k, v in (results.config.get("policy_options") or {}).items() if k not in RUN_OPTIONS}
+    mode = options.pop("mode", "continuous")
     if mode not in MODES:
         raise ValueError(f"{path}: mode {mode!r} is not one of {MODES}")
+    extra = sorted(set(options) - set(TASK_OPTIONS))
+    if extra:
+        raise ValueError(f"{path}: its policy options {extra} cannot be set per task; a candidate may set "
+                         f"{TASK_OPTIONS}")
     if results.config.get("perturb"):
         raise ValueError(f"{path}: a perturbed evaluation ({results.config['perturb']!r}); pick on clean episodes")
-    return mode, results
+    if not options:
+        return mode, mode, results
+    label = mode + " " + ",".join(f"{k}={options[k]}" for k in sorted(options))
+    return label, {"mode": mode, **options}, results
 
 
 def _same(candidates: list[tuple[str, EvalResults]], paths: Sequence[str | Path], key: str) -> Any:
@@ -53,10 +59,13 @@ def pick_heads(paths: Sequence[str | Path]) -> dict[str, Any]:
     """
     if len(paths) < 2:
         raise ValueError(f"pick_heads needs at least two results (one per mode), got {len(paths)}")
-    candidates = [_candidate(p) for p in paths]
-    modes = [m for m, _ in candidates]
+    found = [_candidate(p) for p in paths]
+    modes = [label for label, _, _ in found]  # a candidate's mode, with its other options where it set some
+    entries = {label: entry for label, entry, _ in found}
+    candidates = [(label, results) for label, _, results in found]
     if len(set(modes)) != len(modes):
-        raise ValueError(f"each candidate must be another mode; got modes {modes} from {list(map(str, paths))}")
+        raise ValueError(f"each candidate must act another way (mode or options); got {modes} from "
+                         f"{list(map(str, paths))}")
     for key in ("policy", "suite", "tasks", "episodes", "first_init_state", "seed"):
         _same(candidates, paths, key)
     from rynn.sim.spec import load_suite
@@ -68,7 +77,7 @@ def pick_heads(paths: Sequence[str | Path]) -> dict[str, Any]:
         for e in results.episodes:
             tally.setdefault(e.task, {m: [0, 0] for m in modes})[mode][0] += int(e.success)
             tally[e.task][mode][1] += 1
-    task_modes: dict[str, str] = {}
+    task_modes: dict[str, str | dict[str, Any]] = {}
     table = []
     for task in sorted(tally):
         spec = suite.task(task)
@@ -78,7 +87,7 @@ def pick_heads(paths: Sequence[str | Path]) -> dict[str, Any]:
                              f"{ {m: n for m, (_, n) in counts.items()} }")
         best = max(modes, key=lambda m: (counts[m][0], -modes.index(m)))
         for instruction in (spec.instruction, *spec.paraphrases):
-            task_modes[instruction] = best
+            task_modes[instruction] = entries[best]
         table.append({"task": task, "name": spec.name, "episodes": counts[best][1],
                       "successes": {m: counts[m][0] for m in modes}, "mode": best})
     first = int(config["first_init_state"])

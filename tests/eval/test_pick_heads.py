@@ -59,7 +59,7 @@ def test_the_written_file_is_what_the_policy_reads(two, tmp_path, capsys):
 @pytest.mark.parametrize("change, message", [
     ({"policy": "runs/y/other"}, "share their policy"),
     ({"first_init_state": 40}, "share their first_init_state"),
-    ({"policy_options": {"mode": "discrete", "n_action_steps": 2}}, r"policy options \['n_action_steps'\]"),
+    ({"policy_options": {"mode": "discrete", "task_modes": "x.json"}}, r"policy options \['task_modes'\] cannot"),
     ({"perturb": "light"}, "perturbed evaluation"),
 ])
 def test_incomparable_candidates_are_refused_by_name(two, change, message):
@@ -72,8 +72,29 @@ def test_one_candidate_or_one_mode_twice_is_refused(two, tmp_path):
     with pytest.raises(ValueError, match="at least two"):
         pick_heads(two[:1])
     (tmp_path / "c2").mkdir()
-    with pytest.raises(ValueError, match=r"another mode; got modes \['continuous', 'continuous'\]"):
+    with pytest.raises(ValueError, match=r"another way \(mode or options\); got \['continuous', 'continuous'\]"):
         pick_heads([two[0], _results(tmp_path / "c2", "continuous", [0, 0, 0])])
+
+
+def test_a_candidates_other_options_go_with_the_tasks_it_wins(two, tmp_path):
+    """The same head ensembled is a candidate of its own: the tasks it wins get {"mode", option}, and the policy
+    reads that entry as the options of those episodes."""
+    (tmp_path / "te").mkdir()
+    ensembled = _results(tmp_path / "te", "continuous", [2, 1, 3],
+                         policy_options={"mode": "continuous", "temporal_ensemble": 0.01, "device": "cpu"})
+    picked = pick_heads([*two, ensembled])
+    label = "continuous temporal_ensemble=0.01"  # the run's device is not an option of the pick
+    assert [row["mode"] for row in picked["tasks"]] == ["continuous", "discrete", label]
+    assert picked["tasks"][2]["successes"] == {"continuous": 1, "discrete": 1, label: 3}
+    suite = load_suite(SUITE)
+    assert picked["task_modes"][suite.task(2).instruction] == {"mode": "continuous", "temporal_ensemble": 0.01}
+    assert picked["task_modes"][suite.task(1).instruction] == "discrete"
+    out = tmp_path / "picked.json"
+    assert pick_main([*map(str, (*two, ensembled)), "--out", str(out)]) == 0
+    config = PolicyConfig(mode="discrete", task_modes=str(out))
+    assert config.for_task(suite.task(2).instruction).temporal_ensemble == 0.01
+    assert config.for_task(suite.task(0).instruction).temporal_ensemble is None
+    assert config.mode_of(suite.task(2).instruction) == "continuous"
 
 
 @pytest.mark.parametrize("value, message", [
