@@ -789,6 +789,33 @@ stages:
           --first-init-state, "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}",
           --out, "{out}/eval/small_dart_xyz_budget_16k_{mode}_{lever}"]
     outputs: ["{out}/eval/small_dart_xyz_budget_16k_{mode}_{lever}/results.json"]
+  # Section 31, temporal ensembling on section 23's refit head (52 open loop) and on the selection states of
+  # section 25's cheaper pick (init states 0-4); section 25's pick with the ensembled refit head as a third
+  # candidate (its tasks get {mode, temporal_ensemble} in the task_modes file), and its held-out evaluation. Last,
+  # as above (section 25's select5 stages first):
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_16k_refit_continuous_te,\
+  #       select5_small_dart_xyz_budget_16k_refit_continuous_te,pick_heads5_small_dart_xyz_budget_16k_refit_te,\
+  #       eval_small_dart_xyz_budget_16k_refit_picked5_te out=runs/ladder_goal vars.suite=goal
+  - name: "{stage}_small_dart_xyz_budget_16k_refit_continuous_te"
+    foreach: [{stage: [eval], episodes: ["{heldout_episodes}"], first: ["{first_heldout}"], folder: [eval]},
+              {stage: [select5], episodes: ["{select_episodes_short}"], first: ["{first_select}"], folder: [select5]}]
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_16k_refit", --mode, continuous, --policy-option,
+          "temporal_ensemble=0.01", --suite, "{suite}", --tasks, "{tasks}", --episodes, "{episodes}",
+          --first-init-state, "{first}", --seed, "{eval_seed}", --workers, "{workers}",
+          --out, "{out}/{folder}/small_dart_xyz_budget_16k_refit_continuous_te"]
+    outputs: ["{out}/{folder}/small_dart_xyz_budget_16k_refit_continuous_te/results.json"]
+  - name: pick_heads5_small_dart_xyz_budget_16k_refit_te
+    run: [rynn-pick-heads, "{out}/select5/small_dart_xyz_budget_16k_refit_continuous",
+          "{out}/select5/small_dart_xyz_budget_16k_refit_discrete",
+          "{out}/select5/small_dart_xyz_budget_16k_refit_continuous_te", --out,
+          "{out}/select5/small_dart_xyz_budget_16k_refit_picked_te.json"]
+    outputs: ["{out}/select5/small_dart_xyz_budget_16k_refit_picked_te.json"]
+  - name: eval_small_dart_xyz_budget_16k_refit_picked5_te
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_16k_refit", --mode, continuous, --policy-option,
+          "task_modes={out}/select5/small_dart_xyz_budget_16k_refit_picked_te.json", --suite, "{suite}",
+          --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
+          --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_budget_16k_refit_picked5_te"]
+    outputs: ["{out}/eval/small_dart_xyz_budget_16k_refit_picked5_te/results.json"]
   - name: results
     builtin: results
     args:

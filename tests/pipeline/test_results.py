@@ -366,6 +366,30 @@ def test_the_execution_rungs_change_only_how_a_chunk_is_executed():
         assert names.index(name) > names.index("eval_small_dart_xyz_bf16_binyaw_discrete_exact0"), name
 
 
+def test_the_refit_heads_ensembled_runs_differ_from_its_plain_ones_by_the_option_alone():
+    """Section 31: section 23's refit head temporally ensembled, on the held-out episodes and on the cheaper pick's
+    selection episodes; each is its open-loop stage with the one policy option added."""
+    p = load_pipeline("recipes/ladder.yaml", ["out=runs/ladder_goal", "vars.suite=goal"])
+    argv = {s.name: [p.fill(a) for a in s.run] for s in p.stages if s.run}
+    names = [s.name for s in p.stages]
+    for stage in ("eval", "select5"):
+        plain = argv[f"{stage}_small_dart_xyz_budget_16k_refit_continuous"]
+        cut = plain.index("--suite")
+        changed = [*plain[:cut], "--policy-option", "temporal_ensemble=0.01", *plain[cut:]]
+        name = f"{stage}_small_dart_xyz_budget_16k_refit_continuous_te"
+        assert [a.replace("refit_continuous", "refit_continuous_te") for a in changed] == argv[name], name
+        assert names.index(name) > names.index("eval_small_dart_xyz_budget_16k_discrete_sample"), name
+    three = argv["pick_heads5_small_dart_xyz_budget_16k_refit_te"]
+    assert three[1:4] == [*argv["pick_heads5_small_dart_xyz_budget_16k_refit"][1:3],
+                          argv["select5_small_dart_xyz_budget_16k_refit_continuous_te"][-1]]
+    picked = three[-1]
+    held_out = argv["eval_small_dart_xyz_budget_16k_refit_picked5_te"]
+    assert held_out[held_out.index("--policy-option") + 1] == f"task_modes={picked}"
+    assert [a for a in held_out if "task_modes" not in a] == [
+        a.replace("picked5", "picked5_te") for a in argv["eval_small_dart_xyz_budget_16k_refit_picked5"]
+        if "task_modes" not in a]
+
+
 def test_the_ladder_runs_another_suite_in_a_folder_of_its_own():
     """Section 22: with `out=runs/ladder_object vars.suite=object` the 16k rung trains on the object suite's own
     demos, tokenizers and code caches, each written by a stage of the same recipe, and is evaluated on that suite."""
