@@ -68,7 +68,7 @@ class PolicyConfig:
 
     mode: str = "continuous"
     discrete_dims: tuple[int, ...] | str = HYBRID_DISCRETE_DIMS
-    task_modes: Mapping[str, str] | str | Path | None = None
+    task_modes: Mapping[str, str | Mapping[str, Any]] | str | Path | None = None
     n_action_steps: int | None = None
     decoding: str = "auto"
     temperature: float = 0.0
@@ -130,8 +130,9 @@ TASK_MODES_KEY = "task_modes"  # a file's {instruction: mode} sits under this ke
 TASK_OPTIONS = tuple(f.name for f in fields(PolicyConfig) if f.name != "task_modes")  # a task_modes entry may set
 
 
-def read_task_modes(value: Mapping[str, str] | str | Path | None) -> dict[str, str] | None:
-    """{instruction: mode} from a mapping or a JSON file (the mapping itself, or one under "task_modes")."""
+def read_task_modes(value: Mapping[str, Any] | str | Path | None) -> dict[str, str | dict[str, Any]] | None:
+    """{instruction: mode or {"mode": mode, option: value}} from a mapping or a JSON file (the mapping itself, or
+    one under "task_modes")."""
     if value is None:
         return None
     if isinstance(value, (str, Path)):
