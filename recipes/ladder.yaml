@@ -816,6 +816,18 @@ stages:
           --tasks, "{tasks}", --episodes, "{heldout_episodes}", --first-init-state, "{first_heldout}",
           --seed, "{eval_seed}", --workers, "{workers}", --out, "{out}/eval/small_dart_xyz_budget_16k_refit_picked5_te"]
     outputs: ["{out}/eval/small_dart_xyz_budget_16k_refit_picked5_te/results.json"]
+  # Section 31, the chunk's open-loop commitment: the refit head executing 3 of each chunk's 5 actions (and 2) before
+  # re-planning. The traced bowl failures stop 4-6 cm past the bowl's centre at the end of a full-speed chunk;
+  # re-planning every step costs both heads. Last, as above:
+  #   rynn-pipeline recipes/ladder.yaml --only eval_small_dart_xyz_budget_16k_refit_continuous_replan3,\
+  #       eval_small_dart_xyz_budget_16k_refit_continuous_replan2 out=runs/ladder_goal vars.suite=goal
+  - name: "eval_small_dart_xyz_budget_16k_refit_continuous_replan{n}"
+    foreach: [{n: [3, 2]}]
+    run: [rynn-eval, --policy, "{out}/small_dart_xyz_budget_16k_refit", --mode, continuous, --policy-option,
+          "n_action_steps={n}", --suite, "{suite}", --tasks, "{tasks}", --episodes, "{heldout_episodes}",
+          --first-init-state, "{first_heldout}", --seed, "{eval_seed}", --workers, "{workers}",
+          --out, "{out}/eval/small_dart_xyz_budget_16k_refit_continuous_replan{n}"]
+    outputs: ["{out}/eval/small_dart_xyz_budget_16k_refit_continuous_replan{n}/results.json"]
   - name: results
     builtin: results
     args:

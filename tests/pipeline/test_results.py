@@ -379,6 +379,12 @@ def test_the_refit_heads_ensembled_runs_differ_from_its_plain_ones_by_the_option
         name = f"{stage}_small_dart_xyz_budget_16k_refit_continuous_te"
         assert [a.replace("refit_continuous", "refit_continuous_te") for a in changed] == argv[name], name
         assert names.index(name) > names.index("eval_small_dart_xyz_budget_16k_discrete_sample"), name
+    plain = argv["eval_small_dart_xyz_budget_16k_refit_continuous"]
+    cut = plain.index("--suite")
+    for n in (3, 2):  # the refit head executing n of each chunk's actions before re-planning
+        changed = [*plain[:cut], "--policy-option", f"n_action_steps={n}", *plain[cut:]]
+        name = f"eval_small_dart_xyz_budget_16k_refit_continuous_replan{n}"
+        assert [a.replace("refit_continuous", f"refit_continuous_replan{n}") for a in changed] == argv[name], name
     three = argv["pick_heads5_small_dart_xyz_budget_16k_refit_te"]
     assert three[1:4] == [*argv["pick_heads5_small_dart_xyz_budget_16k_refit"][1:3],
                           argv["select5_small_dart_xyz_budget_16k_refit_continuous_te"][-1]]
