@@ -60,11 +60,11 @@ def pick_heads(paths: Sequence[str | Path]) -> dict[str, Any]:
     if len(paths) < 2:
         raise ValueError(f"pick_heads needs at least two results (one per mode), got {len(paths)}")
     found = [_candidate(p) for p in paths]
-    modes = [label for label, _, _ in found]  # a candidate's mode, with its other options where it set some
+    labels = [label for label, _, _ in found]  # a candidate's mode, with its other options where it set some
     entries = {label: entry for label, entry, _ in found}
     candidates = [(label, results) for label, _, results in found]
-    if len(set(modes)) != len(modes):
-        raise ValueError(f"each candidate must act another way (mode or options); got {modes} from "
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"each candidate must act another way (mode or options); got {labels} from "
                          f"{list(map(str, paths))}")
     for key in ("policy", "suite", "tasks", "episodes", "first_init_state", "seed"):
         _same(candidates, paths, key)
@@ -73,10 +73,10 @@ def pick_heads(paths: Sequence[str | Path]) -> dict[str, Any]:
     config = candidates[0][1].config
     suite = load_suite(config["suite"])
     tally: dict[int, dict[str, list[int]]] = {}
-    for mode, results in candidates:
+    for label, results in candidates:
         for e in results.episodes:
-            tally.setdefault(e.task, {m: [0, 0] for m in modes})[mode][0] += int(e.success)
-            tally[e.task][mode][1] += 1
+            tally.setdefault(e.task, {m: [0, 0] for m in labels})[label][0] += int(e.success)
+            tally[e.task][label][1] += 1
     task_modes: dict[str, str | dict[str, Any]] = {}
     table = []
     for task in sorted(tally):
@@ -85,11 +85,11 @@ def pick_heads(paths: Sequence[str | Path]) -> dict[str, Any]:
         if len({n for _, n in counts.values()}) != 1:
             raise ValueError(f"task {task}: the candidates ran different episode counts "
                              f"{ {m: n for m, (_, n) in counts.items()} }")
-        best = max(modes, key=lambda m: (counts[m][0], -modes.index(m)))
+        best = max(labels, key=lambda m: (counts[m][0], -labels.index(m)))
         for instruction in (spec.instruction, *spec.paraphrases):
             task_modes[instruction] = entries[best]
         table.append({"task": task, "name": spec.name, "episodes": counts[best][1],
-                      "successes": {m: counts[m][0] for m in modes}, "mode": best})
+                      "successes": {m: counts[m][0] for m in labels}, "mode": best})  # the picked label
     first = int(config["first_init_state"])
     return {TASK_MODES_KEY: task_modes, "tasks": table,
             "picked_from": {"results": [str(p) for p in paths], "policy": config["policy"], "suite": suite.name,
@@ -104,10 +104,11 @@ def write_picked(picked: dict[str, Any], path: str | Path) -> Path:
 
 
 def format_picked(picked: dict[str, Any]) -> str:
-    """The per-task table as text: successes per mode and the mode picked."""
-    modes = list(picked["tasks"][0]["successes"]) if picked["tasks"] else []
-    lines = ["task  " + "  ".join(f"{m:>10}" for m in modes) + "  picked"]
+    """The per-task table as text: successes per candidate and the one picked."""
+    labels = list(picked["tasks"][0]["successes"]) if picked["tasks"] else []
+    width = {m: max(10, len(m)) for m in labels}
+    lines = ["task  " + "  ".join(f"{m:>{width[m]}}" for m in labels) + "  picked"]
     for row in picked["tasks"]:
-        counts = "  ".join(f"{row['successes'][m]:>7}/{row['episodes']:<2}" for m in modes)
+        counts = "  ".join(f"{row['successes'][m]:>{width[m] - 3}}/{row['episodes']:<2}" for m in labels)
         lines.append(f"{row['task']:>4}  {counts}  {row['mode']}")
     return "\n".join(lines)

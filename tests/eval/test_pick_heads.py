@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from rynn.cli.pick_heads import main as pick_main
-from rynn.eval.pick_heads import pick_heads
+from rynn.eval.pick_heads import format_picked, pick_heads
 from rynn.eval.results_file import EpisodeRecord, EvalResults
 from rynn.policy import PolicyConfig
 from rynn.sim.spec import load_suite
@@ -89,6 +89,8 @@ def test_a_candidates_other_options_go_with_the_tasks_it_wins(two, tmp_path):
     suite = load_suite(SUITE)
     assert picked["task_modes"][suite.task(2).instruction] == {"mode": "continuous", "temporal_ensemble": 0.01}
     assert picked["task_modes"][suite.task(1).instruction] == "discrete"
+    header, *rows = format_picked(picked).splitlines()  # a long label keeps the columns aligned
+    assert {len(line) - len(r["mode"]) for line, r in zip(rows, picked["tasks"])} == {len(header) - len("picked")}
     out = tmp_path / "picked.json"
     assert pick_main([*map(str, (*two, ensembled)), "--out", str(out)]) == 0
     config = PolicyConfig(mode="discrete", task_modes=str(out))
