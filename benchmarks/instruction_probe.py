@@ -33,14 +33,15 @@ from rynn.policy import MODES, RynnPolicy  # noqa: E402
 
 
 def predictions(policy: RynnPolicy, src: LeRobotSource, frames: list[int]) -> np.ndarray:
-    """(frames, instructions, 7): the first action of the chunk for every frame under every instruction."""
-    out = np.zeros((len(frames), len(src.task_strings), 7))
+    """(frames, instructions, 7): the first action of the chunk for every frame under every instruction, each frame
+    read once and predicted as one batch of its copies, one per instruction."""
+    texts = list(src.task_strings)
+    out = np.zeros((len(frames), len(texts), 7))
     for i, t in enumerate(frames):
-        obs = {v: src.frames(v, np.array([t]))[0] for v in src.views}
-        obs["state"] = src.states[t]
-        for j, text in enumerate(src.task_strings):
-            policy.reset()
-            out[i, j] = np.asarray(policy.predict_action_chunk({**obs, "task": text})).reshape(-1, 7)[0]
+        batch = {v: np.repeat(src.frames(v, np.array([t])), len(texts), axis=0) for v in src.views}
+        batch["state"] = np.repeat(np.asarray(src.states[t])[None], len(texts), axis=0)
+        policy.reset()
+        out[i] = np.asarray(policy.predict_action_chunk({**batch, "task": texts}))[:, 0]  # (instructions, 7)
     return out
 
 

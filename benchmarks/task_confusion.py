@@ -25,6 +25,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rynn.cli.eval import parse_option  # noqa: E402
+from rynn.sim import predicates  # noqa: E402
 
 
 class GoalWatcher:
@@ -44,10 +45,9 @@ class GoalWatcher:
         self.policy.reset()
 
     def select_action(self, observation: dict[str, Any]) -> np.ndarray:
-        from rynn.sim.predicates import goal_held
-
         world = self.env.unwrapped.world
-        self.reached |= {t for t, goal in self.goals.items() if t not in self.reached and all(goal_held(world, goal))}
+        self.reached |= {t for t, goal in self.goals.items()
+                         if t not in self.reached and all(predicates.goal_held(world, goal))}
         action = self.policy.select_action(observation)
         if hasattr(world, "gripper"):
             self.trace.append((np.array(world.data.xpos[world.gripper]), np.asarray(action).copy()))

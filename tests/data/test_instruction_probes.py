@@ -25,6 +25,36 @@ def test_a_model_that_reads_the_instruction_is_closest_under_its_own_and_one_tha
     assert row["moved"] == 0.0 and row["own_error"] == pytest.approx(row["other_error"])
 
 
+def test_each_frame_is_read_under_every_instruction_in_order():
+    """predictions(): one batch per frame, row j under instruction j, the frame's own images and state in every row."""
+
+    class Source:
+        task_strings, views = ["a", "b", "c"], ("agentview",)
+        states = np.arange(8, dtype=np.float32).reshape(4, 2)
+
+        def frames(self, view, rows):
+            return np.full((len(rows), 2, 2, 3), rows[0], np.uint8)
+
+    class Policy:
+        resets = 0
+
+        def reset(self):
+            self.resets += 1
+
+        def predict_action_chunk(self, obs):
+            frame = obs["agentview"][:, 0, 0, 0].astype(float)  # (I,)
+            which = np.array([Source.task_strings.index(t) for t in obs["task"]], float)
+            assert (obs["state"] == obs["state"][0]).all()
+            return np.stack([frame, which, obs["state"][:, 1], *np.zeros((4, 3))], axis=-1)[:, None]  # (I, 1, 7)
+
+    policy = Policy()
+    pred = instruction_probe.predictions(policy, Source(), [1, 3])
+    assert pred.shape == (2, 3, 7) and policy.resets == 2  # a fresh history per frame
+    np.testing.assert_array_equal(pred[..., 0], [[1, 1, 1], [3, 3, 3]])
+    np.testing.assert_array_equal(pred[..., 1], [[0, 1, 2], [0, 1, 2]])
+    np.testing.assert_array_equal(pred[..., 2], [[3, 3, 3], [7, 7, 7]])
+
+
 def test_every_goal_task_shares_the_scene_and_the_watcher_notes_the_goals_that_held(monkeypatch):
     from rynn.sim.rollout import SimEnvFactory
     from rynn.sim.spec import load_suite
